@@ -1,0 +1,219 @@
+//! The traits the controller drives: a [`Robot`] that executes small relative motions and a
+//! [`ForceSensor`] that reports the wrist wrench; and [`Workcell`], which a campaign uses to set up
+//! each trial.
+//!
+//! The controller's insertion loop is generic over `Robot + ForceSensor` only, so it cannot reach
+//! [`Workcell::ground_truth`]: evaluation data stays with the experiment harness.
+
+use crate::geometry::Geometry;
+use crate::motion::PoseIncrement;
+use crate::wrench::Wrench;
+use serde::{Deserialize, Serialize};
+
+/// Errors any cell (simulated or real) may report. Variants carry the numbers a user needs.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CellError {
+    /// A sensor component was NaN or infinite.
+    #[error("invalid sensor reading: {component} = {value}")]
+    InvalidReading {
+        /// Component name (`fx` ... `mz`).
+        component: &'static str,
+        /// The value read.
+        value: f64,
+    },
+    /// A sensor component reached its measuring range; the true value is unknown.
+    #[error("sensor saturated: |{component}| = {value} reached the range {range} (N or N m)")]
+    Saturated {
+        /// Component name.
+        component: &'static str,
+        /// The (clipped) value read.
+        value: f64,
+        /// The range of that component.
+        range: f64,
+    },
+    /// A safety force limit was exceeded.
+    #[error("force limit exceeded: |F| = {magnitude_n:.3} N >= limit {limit_n:.3} N")]
+    ForceLimitExceeded {
+        /// The measured force magnitude, N.
+        magnitude_n: f64,
+        /// The limit, N.
+        limit_n: f64,
+    },
+    /// A motion would leave the allowed workspace.
+    #[error("workspace limit: {axis} displacement {displacement:.6} would exceed the limit {limit:.6} (m or rad)")]
+    WorkspaceLimitExceeded {
+        /// Axis name (`x` ... `rz`).
+        axis: &'static str,
+        /// The displacement from the trial start the motion would reach (m or rad).
+        displacement: f64,
+        /// The allowed bound (m or rad).
+        limit: f64,
+    },
+    /// A single commanded increment is larger than allowed, or not finite.
+    #[error("invalid motion increment: {reason}")]
+    InvalidMotion {
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A device did not answer in time.
+    #[error("timeout: {what} after {waited_ms} ms")]
+    Timeout {
+        /// What was awaited.
+        what: String,
+        /// How long, ms.
+        waited_ms: u64,
+    },
+    /// A device reported a fault (robot stopped, sensor status bits, ...).
+    #[error("device fault: {0}")]
+    Fault(String),
+    /// A protocol violation on a link to a device.
+    #[error("protocol error: {0}")]
+    Protocol(String),
+    /// The trial setup cannot be realised by this cell.
+    #[error("unsupported trial setup: {0}")]
+    Unsupported(String),
+    /// I/O error on a link to a device.
+    #[error("I/O error: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A robot arm that executes small relative Cartesian motions of its tool.
+pub trait Robot {
+    /// Executes `increment` (world frame, rotation about the tool centre point) and returns when
+    /// the motion is complete. A cell that cannot execute it returns an error and does not move.
+    fn move_relative(&mut self, increment: &PoseIncrement) -> Result<(), CellError>;
+}
+
+/// A wrist force/torque sensor.
+pub trait ForceSensor {
+    /// Reads the current wrench (N, N m). Implementations return
+    /// [`CellError::InvalidReading`] for a non-finite component and [`CellError::Saturated`] when a
+    /// component reached the measuring range, never a silently clipped value.
+    fn read_wrench(&mut self) -> Result<Wrench, CellError>;
+}
+
+impl<T: Robot + ?Sized> Robot for &mut T {
+    fn move_relative(&mut self, increment: &PoseIncrement) -> Result<(), CellError> {
+        (**self).move_relative(increment)
+    }
+}
+
+impl<T: ForceSensor + ?Sized> ForceSensor for &mut T {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        (**self).read_wrench()
+    }
+}
+
+impl<T: Robot + ?Sized> Robot for Box<T> {
+    fn move_relative(&mut self, increment: &PoseIncrement) -> Result<(), CellError> {
+        (**self).move_relative(increment)
+    }
+}
+
+impl<T: ForceSensor + ?Sized> ForceSensor for Box<T> {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        (**self).read_wrench()
+    }
+}
+
+/// Where the fixed part is relative to where the robot believes it is, for one trial (paper
+/// Table 1's offset column). Unknown to the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrialSetup {
+    /// Peg/hole cross-section.
+    pub geometry: Geometry,
+    /// Start offset of the peg from the hole axis along x, m.
+    pub dx_m: f64,
+    /// Start offset along y, m.
+    pub dy_m: f64,
+    /// Start orientation error about z, rad.
+    pub drz_rad: f64,
+    /// Seed for every random element of this trial (noise, positioning error).
+    pub seed: u64,
+}
+
+/// Contact state of the peg, known only to a simulator (evaluation, never control).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum ContactState {
+    /// No contact.
+    Free,
+    /// Touching the chamfer only.
+    Chamfer,
+    /// Resting on the block's top face.
+    TopFace,
+    /// Inside the hole, touching one wall.
+    OnePoint,
+    /// Inside the hole, touching opposite walls (two-point contact).
+    TwoPoint,
+    /// Two-point contact that the commanded motion cannot move (jammed or wedged).
+    Jammed,
+    /// At or past the target depth.
+    Inserted,
+}
+
+/// What really happened in a trial, for evaluation only.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruth {
+    /// Depth of the peg tip below the top face, m (0 above the face).
+    pub depth_m: f64,
+    /// Contact state now.
+    pub state: ContactState,
+    /// Largest total contact force magnitude seen so far in this trial, N.
+    pub peak_contact_force_n: f64,
+}
+
+/// A workstation that can be set up for a trial: place the parts so that the peg starts above the
+/// hole with the trial's offset. A simulator does this itself; a real cell asks the robot to go to
+/// its approach pose.
+pub trait Workcell: Robot + ForceSensor {
+    /// Prepares a new trial.
+    fn begin_trial(&mut self, setup: &TrialSetup) -> Result<(), CellError>;
+
+    /// Ground truth of the current trial, if this cell knows it (simulators do; real cells don't).
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        None
+    }
+}
+
+/// Joins a separate robot and sensor into one cell, as on real hardware where they are different
+/// devices.
+#[derive(Debug)]
+pub struct SplitCell<R, S> {
+    /// The robot.
+    pub robot: R,
+    /// The sensor.
+    pub sensor: S,
+}
+
+impl<R: Robot, S> Robot for SplitCell<R, S> {
+    fn move_relative(&mut self, increment: &PoseIncrement) -> Result<(), CellError> {
+        self.robot.move_relative(increment)
+    }
+}
+
+impl<R, S: ForceSensor> ForceSensor for SplitCell<R, S> {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        self.sensor.read_wrench()
+    }
+}
+
+impl<T: Workcell + ?Sized> Workcell for Box<T> {
+    fn begin_trial(&mut self, setup: &TrialSetup) -> Result<(), CellError> {
+        (**self).begin_trial(setup)
+    }
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        (**self).ground_truth()
+    }
+}
+
+impl<T: Workcell + ?Sized> Workcell for &mut T {
+    fn begin_trial(&mut self, setup: &TrialSetup) -> Result<(), CellError> {
+        (**self).begin_trial(setup)
+    }
+    fn ground_truth(&self) -> Option<GroundTruth> {
+        (**self).ground_truth()
+    }
+}

@@ -1,0 +1,34 @@
+//! Shared vocabulary of Blindfold.
+//!
+//! Every other crate speaks in these types. The controller (`blindfold-nnc`) depends only on the
+//! [`Robot`] and [`ForceSensor`] traits defined here, never on a concrete cell; the simulator
+//! (`blindfold-sim`) and each hardware protocol (`blindfold-rsi`, `blindfold-netft`) implement
+//! them in crates of their own (the openrr `arci` pattern). Safety limits are decorators that wrap
+//! any implementation and implement the same traits ([`safety`]). Test doubles ship beside the
+//! traits ([`doubles`]).
+//!
+//! # Units and frames
+//! SI inside: metres, radians, newtons, newton metres, seconds. Field names carry the unit
+//! (`dx_m`, `fz_n`, `mz_nm`). Millimetres and degrees appear only at the user's edge (CLI, reports,
+//! the paper's table) and there the names say so (`offset_mm`).
+//!
+//! The world frame is right-handed and fixed to the female block: origin at the nominal hole centre
+//! on the top face, `z` up out of the block, insertion along `-z`. Motion increments are expressed
+//! in that frame; rotations are small rotation vectors about the tool centre point (the peg tip).
+//! Wrenches are the support wrench the wrist sensor measures, with axes parallel to the world frame
+//! and moments taken about the sensor origin.
+#![deny(missing_docs)]
+
+pub mod cell;
+pub mod doubles;
+pub mod geometry;
+pub mod motion;
+pub mod paper;
+pub mod record;
+pub mod safety;
+pub mod wrench;
+
+pub use cell::{CellError, ContactState, ForceSensor, GroundTruth, Robot, SplitCell, TrialSetup, Workcell};
+pub use geometry::Geometry;
+pub use motion::{Axis, InvalidStepSizes, PoseIncrement, PrimitiveMotion, Sign, StepSizes};
+pub use wrench::Wrench;

@@ -1,0 +1,151 @@
+//! What a run leaves behind: per-step traces, per-insertion records and whole campaigns. The
+//! controller writes these, the reports read them; the JSON keys are part of the user interface.
+
+use crate::cell::GroundTruth;
+use crate::geometry::Geometry;
+use crate::motion::PrimitiveMotion;
+use crate::wrench::Wrench;
+use serde::{Deserialize, Serialize};
+
+/// Schema version of [`CampaignRecord`] files.
+pub const CAMPAIGN_SCHEMA_VERSION: u32 = 1;
+
+/// The zone of the pattern-motion selection module (paper section 6.1, Fig. 8) a step fell in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Zone {
+    /// F_after < 0.1 F_before and the motion is not along Z nor in free space: learned.
+    Learning,
+    /// Between the learning threshold and F_limit: recall only.
+    Recall,
+    /// F >= F_limit: stop for error recovery, learn nothing.
+    Error,
+}
+
+/// One control step of an insertion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TraceStep {
+    /// Step number, 0-based.
+    pub step: usize,
+    /// Wrench read before the motion (N, N m).
+    pub wrench_before: Wrench,
+    /// F of eq. (2) before the motion (the controller's weighting, see `blindfold-nnc`).
+    pub force_before: f64,
+    /// The motion commanded, `None` when the step stopped before moving (error zone).
+    pub motion: Option<PrimitiveMotion>,
+    /// Wrench read after the motion, if it moved.
+    pub wrench_after: Option<Wrench>,
+    /// F of eq. (2) after the motion.
+    pub force_after: Option<f64>,
+    /// Zone this step fell in.
+    pub zone: Zone,
+    /// Whether the (pattern before, motion) pair was trained into the EKB.
+    pub learned: bool,
+    /// ARTa category that made the prediction.
+    pub category: Option<usize>,
+    /// Controller time spent on this step (predict, select, learn), s.
+    pub processing_time_s: f64,
+}
+
+/// How an insertion ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind", content = "detail")]
+#[non_exhaustive]
+pub enum Outcome {
+    /// The end condition (50 Z- steps) was reached.
+    Inserted,
+    /// F >= F_limit: the controller stopped and asks for the arm to be repositioned.
+    ErrorZone {
+        /// F when it stopped.
+        force: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// The step budget ran out before the end condition.
+    StepBudgetExhausted {
+        /// The budget.
+        budget: usize,
+    },
+    /// The cell reported an error (sensor fault, saturation, link loss, safety limit).
+    CellFault(String),
+}
+
+/// One insertion of a campaign (a row of Table 1 plus its trace).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InsertionRecord {
+    /// Insertion number, 1-based.
+    pub index: usize,
+    /// Peg/hole cross-section.
+    pub geometry: Geometry,
+    /// Start offset (dx, dy), mm.
+    pub offset_mm: [f64; 2],
+    /// Start orientation offset dRz, degrees.
+    pub offset_deg: f64,
+    /// On-line learning enabled.
+    pub learning: bool,
+    /// Number of patterns learned in this insertion.
+    pub new_patterns: usize,
+    /// The motions of the learned patterns, in order.
+    pub learned_motions: Vec<PrimitiveMotion>,
+    /// Motions other than Z-.
+    pub alignment_motions: usize,
+    /// All motions.
+    pub total_motions: usize,
+    /// Controller processing time (predict, select, learn; no settling, no motion), s.
+    pub processing_time_s: f64,
+    /// Largest F of eq. (2) the controller read, in the controller's units (N-equivalent).
+    pub peak_force_n: f64,
+    /// Whether the end condition was reached.
+    pub success: bool,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Ground truth from a simulator at the end of the insertion (absent on real cells).
+    pub ground_truth: Option<GroundTruth>,
+    /// Every control step.
+    pub trace: Vec<TraceStep>,
+}
+
+/// Where a pattern in a knowledge base came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "source")]
+pub enum Provenance {
+    /// Taught when the PKB was formed (section 5.1).
+    Pkb,
+    /// Learned on-line.
+    Learned {
+        /// Insertion number in its campaign (1-based).
+        insertion: usize,
+        /// Geometry of that insertion.
+        geometry: Geometry,
+        /// Step within the insertion.
+        step: usize,
+    },
+}
+
+/// One pattern-motion pair of a knowledge base.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PatternRecord {
+    /// The scaled F/T pattern in [0, 1]^6 (0.5 = zero), `[fx, fy, fz, mx, my, mz]`.
+    pub pattern: [f64; 6],
+    /// The motion it maps to.
+    pub motion: PrimitiveMotion,
+    /// Where it came from.
+    pub provenance: Provenance,
+}
+
+/// A campaign: what `blindfold campaign --json` writes and `blindfold report` reads.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignRecord {
+    /// [`CAMPAIGN_SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Name of the protocol run (`table1`, ...).
+    pub protocol: String,
+    /// Seed of the run.
+    pub seed: u64,
+    /// The PKB every reset went back to.
+    pub pkb: Vec<PatternRecord>,
+    /// All patterns learned during the campaign, with provenance.
+    pub learned: Vec<PatternRecord>,
+    /// The insertions, in order.
+    pub insertions: Vec<InsertionRecord>,
+}

@@ -86,6 +86,14 @@ pub trait Robot {
 }
 
 /// A wrist force/torque sensor.
+///
+/// # Sign convention
+/// The wrench is the load the environment (contacts and gravity) applies to the peg, measured at
+/// the sensor origin with axes parallel to the world frame. A peg pushed down onto the block reads
+/// `fz > 0`; a peg pushed in +x against a wall reads `fx < 0`. So the primitive motion that relieves
+/// a single component moves *along* it (fz > 0 -> Z+, fx < 0 -> X-, mx > 0 -> Rx+): the paper's
+/// "motion opposite to the direction of the applied force" (section 5.1), the applied force being
+/// the robot's push.
 pub trait ForceSensor {
     /// Reads the current wrench (N, N m). Implementations return
     /// [`CellError::InvalidReading`] for a non-finite component and [`CellError::Saturated`] when a

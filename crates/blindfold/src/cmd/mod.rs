@@ -2,6 +2,7 @@
 
 pub mod artmap;
 pub mod campaign;
+pub mod cell;
 pub mod ekb;
 pub mod emulate;
 pub mod insert;

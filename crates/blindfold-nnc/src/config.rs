@@ -1,0 +1,552 @@
+//! Controller configuration: a TOML file parsed into raw serde structs that reject unknown keys,
+//! then validated into [`NncConfig`], the only type the controller accepts.
+//!
+//! Every key is optional; an absent key takes the default documented in `configs/default.toml`
+//! (the paper's values where the paper gives one). [`NncConfig::default`] is that file.
+
+use blindfold_core::paper;
+use blindfold_core::{InvalidStepSizes, StepSizes};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// ±50 lbf in in N m: the torque range of the ±15 lbf / ±50 lbf in six-axis sensor class the
+/// paper's ±15 lbf range belongs to (ATI Gamma US-15-50), and the simulator's torque range.
+pub const DEFAULT_TORQUE_RANGE_NM: f64 = 50.0 * 4.448_221_615_260_5 * 0.0254;
+
+/// A rejected configuration.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The TOML does not parse, has an unknown key or a value of the wrong type.
+    #[error("configuration {origin}: {message}")]
+    Parse {
+        /// File name or `<string>`.
+        origin: String,
+        /// The parser's message (names the offending key).
+        message: String,
+    },
+    /// The file cannot be read.
+    #[error("reading configuration {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A value is out of its allowed range.
+    #[error("invalid configuration value {key} = {value}: {reason}")]
+    Invalid {
+        /// Dotted key, e.g. `network.rho_b`.
+        key: &'static str,
+        /// The rejected value.
+        value: String,
+        /// What is allowed.
+        reason: &'static str,
+    },
+}
+
+impl From<InvalidStepSizes> for ConfigError {
+    fn from(e: InvalidStepSizes) -> Self {
+        ConfigError::Invalid { key: "motion", value: e.value.to_string(), reason: "step sizes must be finite and > 0" }
+    }
+}
+
+/// Raw `[sensor]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSensor {
+    /// Force range ±R, N.
+    pub force_range_n: Option<f64>,
+    /// Torque range ±R, N m.
+    pub torque_range_nm: Option<f64>,
+    /// Bias the sensor (subtract the first reading) at the start of every insertion.
+    pub tare: Option<bool>,
+}
+
+/// Raw `[network]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNetwork {
+    /// Baseline ARTa vigilance.
+    pub rho_a_bar: Option<f64>,
+    /// Map-field vigilance.
+    pub rho_map: Option<f64>,
+    /// ARTb vigilance.
+    pub rho_b: Option<f64>,
+    /// Learning rate (1 = fast learning).
+    pub beta: Option<f64>,
+    /// Choice parameter.
+    pub alpha: Option<f64>,
+    /// MT+ epsilon.
+    pub match_tracking_epsilon: Option<f64>,
+}
+
+/// Raw `[selection]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSelection {
+    /// Eq. (1) ratio.
+    pub learning_ratio: Option<f64>,
+    /// F_limit as a fraction of the force range.
+    pub force_limit_fraction: Option<f64>,
+    /// Free-space threshold on F_before, N-equivalent.
+    pub free_space_threshold_n: Option<f64>,
+}
+
+/// Raw `[motion]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawMotion {
+    /// Linear step, mm.
+    pub linear_step_mm: Option<f64>,
+    /// Angular step, degrees.
+    pub angular_step_deg: Option<f64>,
+    /// Settle delay after each motion, s.
+    pub settle_delay_s: Option<f64>,
+}
+
+/// Raw `[insertion]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInsertion {
+    /// Net Z- steps that end an insertion.
+    pub end_condition_z_steps: Option<usize>,
+    /// Motions allowed before the insertion is declared failed.
+    pub step_budget: Option<usize>,
+}
+
+/// Raw `[teach]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTeach {
+    /// Push until the taught component reaches this fraction of its range.
+    pub target_fraction: Option<f64>,
+    /// Most pushing steps per pattern before teaching gives up.
+    pub max_push_steps: Option<usize>,
+    /// Depth of the partial insertion for the in-hole patterns, in linear steps.
+    pub insert_depth_steps: Option<usize>,
+    /// Lateral distance from the hole axis to the spot on the top face pressed for fz, mm.
+    pub beside_hole_mm: Option<f64>,
+}
+
+/// The configuration file as written: every key optional, unknown keys rejected.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawConfig {
+    /// `[sensor]`.
+    #[serde(default)]
+    pub sensor: RawSensor,
+    /// `[network]`.
+    #[serde(default)]
+    pub network: RawNetwork,
+    /// `[selection]`.
+    #[serde(default)]
+    pub selection: RawSelection,
+    /// `[motion]`.
+    #[serde(default)]
+    pub motion: RawMotion,
+    /// `[insertion]`.
+    #[serde(default)]
+    pub insertion: RawInsertion,
+    /// `[teach]`.
+    #[serde(default)]
+    pub teach: RawTeach,
+}
+
+/// Validated sensor scaling.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SensorConfig {
+    force_range_n: f64,
+    torque_range_nm: f64,
+    tare: bool,
+}
+
+impl SensorConfig {
+    /// Force range ±R, N (default ±15 lbf, section 5.1).
+    pub fn force_range_n(&self) -> f64 {
+        self.force_range_n
+    }
+    /// Torque range ±R, N m (default [`DEFAULT_TORQUE_RANGE_NM`]).
+    pub fn torque_range_nm(&self) -> f64 {
+        self.torque_range_nm
+    }
+    /// Whether each insertion subtracts its first (free-space) reading.
+    pub fn tare(&self) -> bool {
+        self.tare
+    }
+}
+
+/// Validated Fuzzy ARTMAP parameters (section 7).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NetworkConfig {
+    /// Baseline ARTa vigilance (paper 0.2).
+    pub rho_a_bar: f64,
+    /// Map-field vigilance (paper 0.7).
+    pub rho_map: f64,
+    /// ARTb vigilance (paper 0.9).
+    pub rho_b: f64,
+    /// Learning rate (paper: fast learning, 1).
+    pub beta: f64,
+    /// Choice parameter (0.001).
+    pub alpha: f64,
+    /// MT+ epsilon (0.001).
+    pub match_tracking_epsilon: f64,
+}
+
+/// Validated pattern-motion selection thresholds (section 6.1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SelectionConfig {
+    /// Learn when F_after < ratio * F_before (eq. 1, paper 0.1).
+    pub learning_ratio: f64,
+    /// Error zone: F >= F_limit, N-equivalent.
+    pub force_limit_n: f64,
+    /// Free space: F_before below this, N-equivalent: never learned.
+    pub free_space_threshold_n: f64,
+}
+
+/// Validated insertion loop settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InsertionConfig {
+    /// Net Z- steps (Z- minus Z+) that end an insertion (paper 50).
+    pub end_condition_z_steps: usize,
+    /// Motions before the insertion is declared failed.
+    pub step_budget: usize,
+    /// Settle delay after every motion.
+    pub settle_delay: std::time::Duration,
+}
+
+/// Validated teaching procedure settings (section 5.1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TeachConfig {
+    /// Push until |component| / range reaches this.
+    pub target_fraction: f64,
+    /// Most pushing steps per pattern.
+    pub max_push_steps: usize,
+    /// Partial insertion depth for the in-hole patterns, linear steps.
+    pub insert_depth_steps: usize,
+    /// Distance from the hole axis to the pressed spot on the top face, m.
+    pub beside_hole_m: f64,
+}
+
+/// The validated controller configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct NncConfig {
+    sensor: SensorConfig,
+    network: NetworkConfig,
+    selection: SelectionConfig,
+    steps: StepSizes,
+    insertion: InsertionConfig,
+    teach: TeachConfig,
+}
+
+impl Default for NncConfig {
+    fn default() -> Self {
+        NncConfig::from_raw(RawConfig::default()).expect("the defaults are valid")
+    }
+}
+
+fn check(key: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<f64, ConfigError> {
+    if value.is_finite() && ok { Ok(value) } else { Err(ConfigError::Invalid { key, value: value.to_string(), reason }) }
+}
+
+fn check_count(key: &'static str, value: usize, reason: &'static str) -> Result<usize, ConfigError> {
+    if value > 0 { Ok(value) } else { Err(ConfigError::Invalid { key, value: value.to_string(), reason }) }
+}
+
+impl NncConfig {
+    /// Parses and validates TOML text.
+    ///
+    /// # Errors
+    /// [`ConfigError::Parse`] (syntax, unknown key, wrong type) or [`ConfigError::Invalid`].
+    pub fn from_toml_str(text: &str) -> Result<Self, ConfigError> {
+        Self::parse(text, "<string>")
+    }
+
+    /// Reads, parses and validates a TOML file.
+    ///
+    /// # Errors
+    /// As [`NncConfig::from_toml_str`], plus [`ConfigError::Io`].
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let raw: RawConfig =
+            toml::from_str(text).map_err(|e| ConfigError::Parse { origin: origin.to_string(), message: e.to_string() })?;
+        Self::from_raw(raw)
+    }
+
+    /// Validates a raw configuration, filling defaults.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] naming the first bad key.
+    pub fn from_raw(raw: RawConfig) -> Result<Self, ConfigError> {
+        let s = &raw.sensor;
+        let force_range_n = check(
+            "sensor.force_range_n",
+            s.force_range_n.unwrap_or(paper::SENSOR_RANGE_N),
+            s.force_range_n.unwrap_or(paper::SENSOR_RANGE_N) > 0.0,
+            "must be > 0",
+        )?;
+        let t = s.torque_range_nm.unwrap_or(DEFAULT_TORQUE_RANGE_NM);
+        let torque_range_nm = check("sensor.torque_range_nm", t, t > 0.0, "must be > 0")?;
+        let sensor = SensorConfig { force_range_n, torque_range_nm, tare: s.tare.unwrap_or(false) };
+
+        let n = &raw.network;
+        let unit = |key, v: f64| check(key, v, (0.0..=1.0).contains(&v), "must be in [0, 1]");
+        let network = NetworkConfig {
+            rho_a_bar: unit("network.rho_a_bar", n.rho_a_bar.unwrap_or(paper::RHO_A_BAR))?,
+            rho_map: unit("network.rho_map", n.rho_map.unwrap_or(paper::RHO_MAP))?,
+            rho_b: unit("network.rho_b", n.rho_b.unwrap_or(paper::RHO_B))?,
+            beta: {
+                let b = n.beta.unwrap_or(1.0);
+                check("network.beta", b, b > 0.0 && b <= 1.0, "must be in (0, 1]")?
+            },
+            alpha: {
+                let a = n.alpha.unwrap_or(0.001);
+                check("network.alpha", a, a > 0.0, "must be > 0")?
+            },
+            match_tracking_epsilon: {
+                let e = n.match_tracking_epsilon.unwrap_or(0.001);
+                check("network.match_tracking_epsilon", e, e > 0.0 && e < 1.0, "MT+ needs 0 < epsilon < 1")?
+            },
+        };
+
+        let sel = &raw.selection;
+        let ratio = sel.learning_ratio.unwrap_or(paper::LEARNING_RATIO);
+        let ratio = check("selection.learning_ratio", ratio, ratio > 0.0 && ratio < 1.0, "must be in (0, 1)")?;
+        let frac = sel.force_limit_fraction.unwrap_or(0.8);
+        let frac = check(
+            "selection.force_limit_fraction",
+            frac,
+            frac > 0.0 && frac <= 1.0,
+            "must be in (0, 1]: F_limit cannot exceed the sensor range",
+        )?;
+        let force_limit_n = frac * force_range_n;
+        let free = sel.free_space_threshold_n.unwrap_or(DEFAULT_FREE_SPACE_N);
+        let free = check(
+            "selection.free_space_threshold_n",
+            free,
+            free >= 0.0 && free < force_limit_n,
+            "must be >= 0 and below F_limit",
+        )?;
+        let selection = SelectionConfig { learning_ratio: ratio, force_limit_n, free_space_threshold_n: free };
+
+        let m = &raw.motion;
+        let lin = m.linear_step_mm.unwrap_or(0.5);
+        let lin = check("motion.linear_step_mm", lin, lin > 0.0 && lin <= 5.0, "must be in (0, 5] mm")?;
+        let ang = m.angular_step_deg.unwrap_or(0.5);
+        let ang = check("motion.angular_step_deg", ang, ang > 0.0 && ang <= 5.0, "must be in (0, 5] degrees")?;
+        let steps = StepSizes::new(lin * 1e-3, ang.to_radians())?;
+        let settle = m.settle_delay_s.unwrap_or(0.0);
+        let settle = check("motion.settle_delay_s", settle, (0.0..=60.0).contains(&settle), "must be in [0, 60] s")?;
+
+        let i = &raw.insertion;
+        let end = check_count(
+            "insertion.end_condition_z_steps",
+            i.end_condition_z_steps.unwrap_or(paper::END_CONDITION_Z_STEPS),
+            "must be > 0",
+        )?;
+        let budget = check_count("insertion.step_budget", i.step_budget.unwrap_or(300), "must be > 0")?;
+        if budget < end {
+            return Err(ConfigError::Invalid {
+                key: "insertion.step_budget",
+                value: budget.to_string(),
+                reason: "must be at least insertion.end_condition_z_steps",
+            });
+        }
+        let insertion = InsertionConfig {
+            end_condition_z_steps: end,
+            step_budget: budget,
+            settle_delay: std::time::Duration::from_secs_f64(settle),
+        };
+
+        let t = &raw.teach;
+        let target = t.target_fraction.unwrap_or(DEFAULT_TEACH_FRACTION);
+        let target = check(
+            "teach.target_fraction",
+            target,
+            target > 0.0 && target < frac,
+            "must be > 0 and below selection.force_limit_fraction",
+        )?;
+        let beside = t.beside_hole_mm.unwrap_or(35.0);
+        let beside = check("teach.beside_hole_mm", beside, beside > 0.0 && beside <= 200.0, "must be in (0, 200] mm")?;
+        let teach = TeachConfig {
+            target_fraction: target,
+            max_push_steps: check_count("teach.max_push_steps", t.max_push_steps.unwrap_or(100), "must be > 0")?,
+            insert_depth_steps: check_count(
+                "teach.insert_depth_steps",
+                t.insert_depth_steps.unwrap_or(20),
+                "must be > 0",
+            )?,
+            beside_hole_m: beside * 1e-3,
+        };
+        Ok(NncConfig { sensor, network, selection, steps, insertion, teach })
+    }
+
+    /// Sensor scaling.
+    pub fn sensor(&self) -> &SensorConfig {
+        &self.sensor
+    }
+    /// Network parameters.
+    pub fn network(&self) -> &NetworkConfig {
+        &self.network
+    }
+    /// Selection thresholds.
+    pub fn selection(&self) -> &SelectionConfig {
+        &self.selection
+    }
+    /// Primitive motion step sizes.
+    pub fn steps(&self) -> &StepSizes {
+        &self.steps
+    }
+    /// Insertion loop settings.
+    pub fn insertion(&self) -> &InsertionConfig {
+        &self.insertion
+    }
+    /// Teaching settings.
+    pub fn teach(&self) -> &TeachConfig {
+        &self.teach
+    }
+
+    /// A copy with learning-loop settings replaced (used by tests and the CLI).
+    pub fn with_insertion(mut self, insertion: InsertionConfig) -> Self {
+        self.insertion = insertion;
+        self
+    }
+}
+
+/// Default free-space threshold on F, N-equivalent (see `configs/default.toml`).
+pub const DEFAULT_FREE_SPACE_N: f64 = 0.5;
+/// Default teaching target (fraction of the range).
+pub const DEFAULT_TEACH_FRACTION: f64 = 0.3;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn invalid(toml: &str) -> &'static str {
+        match NncConfig::from_toml_str(toml) {
+            Err(ConfigError::Invalid { key, .. }) => key,
+            other => panic!("expected an invalid value, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let c = NncConfig::default();
+        assert_eq!(c.network().rho_a_bar, 0.2);
+        assert_eq!(c.network().rho_map, 0.7);
+        assert_eq!(c.network().rho_b, 0.9);
+        assert_eq!(c.network().beta, 1.0);
+        assert_eq!(c.selection().learning_ratio, 0.1);
+        assert_eq!(c.insertion().end_condition_z_steps, 50);
+        assert!((c.steps().linear_m() - 0.5e-3).abs() < 1e-15);
+        assert!((c.sensor().force_range_n() - 66.723).abs() < 1e-3);
+    }
+
+    #[test]
+    fn shipped_default_toml_equals_the_defaults() {
+        let text = include_str!("../../../configs/default.toml");
+        assert_eq!(NncConfig::from_toml_str(text).unwrap(), NncConfig::default());
+    }
+
+    #[test]
+    fn rejects_unknown_top_level_table() {
+        assert!(matches!(NncConfig::from_toml_str("[netwrok]\nrho_b = 0.9\n"), Err(ConfigError::Parse { .. })));
+    }
+
+    #[test]
+    fn rejects_unknown_key_in_a_table() {
+        let e = NncConfig::from_toml_str("[network]\nrho_c = 0.9\n").unwrap_err();
+        assert!(e.to_string().contains("rho_c"), "{e}");
+    }
+
+    #[test]
+    fn rejects_wrong_type() {
+        assert!(matches!(NncConfig::from_toml_str("[network]\nrho_b = \"high\"\n"), Err(ConfigError::Parse { .. })));
+    }
+
+    #[test]
+    fn rejects_rho_a_bar_above_one() {
+        assert_eq!(invalid("[network]\nrho_a_bar = 1.5\n"), "network.rho_a_bar");
+    }
+    #[test]
+    fn rejects_negative_rho_map() {
+        assert_eq!(invalid("[network]\nrho_map = -0.1\n"), "network.rho_map");
+    }
+    #[test]
+    fn rejects_nan_rho_b() {
+        assert_eq!(invalid("[network]\nrho_b = nan\n"), "network.rho_b");
+    }
+    #[test]
+    fn rejects_zero_beta() {
+        assert_eq!(invalid("[network]\nbeta = 0.0\n"), "network.beta");
+    }
+    #[test]
+    fn rejects_zero_alpha() {
+        assert_eq!(invalid("[network]\nalpha = 0.0\n"), "network.alpha");
+    }
+    #[test]
+    fn rejects_non_positive_epsilon() {
+        assert_eq!(invalid("[network]\nmatch_tracking_epsilon = 0.0\n"), "network.match_tracking_epsilon");
+    }
+    #[test]
+    fn rejects_learning_ratio_of_one() {
+        assert_eq!(invalid("[selection]\nlearning_ratio = 1.0\n"), "selection.learning_ratio");
+    }
+    #[test]
+    fn rejects_force_limit_beyond_the_range() {
+        assert_eq!(invalid("[selection]\nforce_limit_fraction = 1.2\n"), "selection.force_limit_fraction");
+    }
+    #[test]
+    fn rejects_free_space_threshold_above_the_limit() {
+        assert_eq!(invalid("[selection]\nfree_space_threshold_n = 100.0\n"), "selection.free_space_threshold_n");
+    }
+    #[test]
+    fn rejects_zero_force_range() {
+        assert_eq!(invalid("[sensor]\nforce_range_n = 0.0\n"), "sensor.force_range_n");
+    }
+    #[test]
+    fn rejects_negative_torque_range() {
+        assert_eq!(invalid("[sensor]\ntorque_range_nm = -1.0\n"), "sensor.torque_range_nm");
+    }
+    #[test]
+    fn rejects_zero_linear_step() {
+        assert_eq!(invalid("[motion]\nlinear_step_mm = 0.0\n"), "motion.linear_step_mm");
+    }
+    #[test]
+    fn rejects_huge_angular_step() {
+        assert_eq!(invalid("[motion]\nangular_step_deg = 90.0\n"), "motion.angular_step_deg");
+    }
+    #[test]
+    fn rejects_negative_settle_delay() {
+        assert_eq!(invalid("[motion]\nsettle_delay_s = -1.0\n"), "motion.settle_delay_s");
+    }
+    #[test]
+    fn rejects_zero_end_condition() {
+        assert_eq!(invalid("[insertion]\nend_condition_z_steps = 0\n"), "insertion.end_condition_z_steps");
+    }
+    #[test]
+    fn rejects_budget_below_the_end_condition() {
+        assert_eq!(invalid("[insertion]\nstep_budget = 10\n"), "insertion.step_budget");
+    }
+    #[test]
+    fn rejects_teach_target_above_the_limit() {
+        assert_eq!(invalid("[teach]\ntarget_fraction = 0.9\n"), "teach.target_fraction");
+    }
+    #[test]
+    fn rejects_zero_push_steps() {
+        assert_eq!(invalid("[teach]\nmax_push_steps = 0\n"), "teach.max_push_steps");
+    }
+    #[test]
+    fn rejects_zero_insert_depth() {
+        assert_eq!(invalid("[teach]\ninsert_depth_steps = 0\n"), "teach.insert_depth_steps");
+    }
+    #[test]
+    fn rejects_beside_hole_of_zero() {
+        assert_eq!(invalid("[teach]\nbeside_hole_mm = 0.0\n"), "teach.beside_hole_mm");
+    }
+}

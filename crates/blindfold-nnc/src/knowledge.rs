@@ -1,0 +1,244 @@
+//! Knowledge bases: the primitive knowledge base (PKB, section 5.1, Fig. 7) and the knowledge the
+//! controller works with, the PKB plus what it learned on-line (the EKB, section 6.1), together
+//! with the Fuzzy ARTMAP trained on them.
+
+use crate::config::{NetworkConfig, SensorConfig};
+use crate::network::{MotionNet, Recall, Trained};
+use crate::pattern::Pattern;
+use blindfold_core::PrimitiveMotion;
+use blindfold_core::record::{PatternRecord, Provenance};
+use fuzzy_artmap::ArtmapError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Schema version of PKB files.
+pub const PKB_SCHEMA_VERSION: u32 = 1;
+/// The `format` field of PKB files.
+pub const PKB_FORMAT: &str = "blindfold-pkb";
+
+/// The PKB shipped with the project (`data/pkb.json`, made by `blindfold pkb teach` on the default
+/// simulator), embedded so the binary works from any directory.
+pub const SHIPPED_PKB_JSON: &str = include_str!("../../../data/pkb.json");
+
+/// Errors of knowledge bases.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum KnowledgeError {
+    /// The network rejected an input or has no category.
+    #[error("network: {0}")]
+    Network(#[from] ArtmapError),
+    /// A PKB file is malformed.
+    #[error("PKB {origin}: {reason}")]
+    InvalidPkb {
+        /// File name or `<embedded>`.
+        origin: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The PKB was taught with a different sensor scaling than the configuration's.
+    #[error(
+        "PKB {origin} was scaled with ranges ±{pkb_force_n} N / ±{pkb_torque_nm} N m, the configuration uses ±{force_n} N / ±{torque_nm} N m: re-teach it (`blindfold pkb teach`)"
+    )]
+    ScalingMismatch {
+        /// File name.
+        origin: String,
+        /// PKB force range, N.
+        pkb_force_n: f64,
+        /// PKB torque range, N m.
+        pkb_torque_nm: f64,
+        /// Configured force range, N.
+        force_n: f64,
+        /// Configured torque range, N m.
+        torque_nm: f64,
+    },
+    /// I/O error on a PKB file.
+    #[error("PKB {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+/// One taught PKB entry as stored in the file: the pattern, its motion, and the raw reading it
+/// came from (for people reading the file; the pattern is what the network learns).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PkbEntry {
+    /// The relieving primitive motion.
+    pub motion: PrimitiveMotion,
+    /// The scaled pattern `[fx, fy, fz, mx, my, mz]` in [0, 1].
+    pub pattern: Pattern,
+    /// The reading it was scaled from, N and N m.
+    pub wrench: blindfold_core::Wrench,
+    /// How it was produced (which push, where).
+    pub taught_by: String,
+}
+
+/// The PKB file (`data/pkb.json`), like the paper's Fig. 7.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pkb {
+    /// [`PKB_FORMAT`].
+    pub format: String,
+    /// [`PKB_SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Force range used for scaling, N.
+    pub force_range_n: f64,
+    /// Torque range used for scaling, N m.
+    pub torque_range_nm: f64,
+    /// Where and how it was taught.
+    pub source: String,
+    /// The twelve entries, in PKB order (one per primitive motion).
+    pub entries: Vec<PkbEntry>,
+}
+
+impl Pkb {
+    /// The PKB shipped with the project ([`SHIPPED_PKB_JSON`]).
+    pub fn shipped() -> Result<Self, KnowledgeError> {
+        Self::from_json(SHIPPED_PKB_JSON, "<embedded data/pkb.json>")
+    }
+
+    /// Parses and validates a PKB.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self, KnowledgeError> {
+        let invalid = |reason: String| KnowledgeError::InvalidPkb { origin: origin.to_string(), reason };
+        let pkb: Pkb = serde_json::from_str(text).map_err(|e| invalid(e.to_string()))?;
+        if pkb.format != PKB_FORMAT {
+            return Err(invalid(format!("format `{}`, expected `{PKB_FORMAT}`", pkb.format)));
+        }
+        if pkb.schema_version != PKB_SCHEMA_VERSION {
+            return Err(invalid(format!(
+                "schema version {} is not supported (this program reads version {PKB_SCHEMA_VERSION})",
+                pkb.schema_version
+            )));
+        }
+        if pkb.entries.len() != 12 {
+            return Err(invalid(format!("{} entries, expected 12 (one per primitive motion)", pkb.entries.len())));
+        }
+        for (i, e) in pkb.entries.iter().enumerate() {
+            if e.motion != PrimitiveMotion::ALL[i] {
+                return Err(invalid(format!("entry {i} is {}, expected {} (PKB order)", e.motion, PrimitiveMotion::ALL[i])));
+            }
+            if let Some(v) = e.pattern.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+                return Err(invalid(format!("entry {} has pattern value {v} outside [0, 1]", e.motion)));
+            }
+        }
+        Ok(pkb)
+    }
+
+    /// Reads a PKB file.
+    pub fn from_file(path: &Path) -> Result<Self, KnowledgeError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| KnowledgeError::Io { path: path.display().to_string(), source })?;
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a PKB serialises") + "\n"
+    }
+
+    /// Checks that this PKB was scaled like `sensor` says (1e-6 relative tolerance).
+    pub fn check_scaling(&self, sensor: &SensorConfig, origin: &str) -> Result<(), KnowledgeError> {
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * b.abs().max(1.0);
+        if close(self.force_range_n, sensor.force_range_n()) && close(self.torque_range_nm, sensor.torque_range_nm()) {
+            Ok(())
+        } else {
+            Err(KnowledgeError::ScalingMismatch {
+                origin: origin.to_string(),
+                pkb_force_n: self.force_range_n,
+                pkb_torque_nm: self.torque_range_nm,
+                force_n: sensor.force_range_n(),
+                torque_nm: sensor.torque_range_nm(),
+            })
+        }
+    }
+
+    /// The entries as pattern records with PKB provenance.
+    pub fn records(&self) -> Vec<PatternRecord> {
+        self.entries
+            .iter()
+            .map(|e| PatternRecord { pattern: e.pattern, motion: e.motion, provenance: Provenance::Pkb })
+            .collect()
+    }
+}
+
+/// What the controller knows: the PKB pairs, the pairs learned on-line (with provenance), and the
+/// network trained on them in that order.
+///
+/// The network is stored with the pairs (in the EKB file), so a loaded EKB predicts exactly as the
+/// saved one did; [`Knowledge::retrained`] rebuilds it deterministically from the pairs (same
+/// order, same parameters, fast learning), which gives the same network.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Knowledge {
+    pkb: Vec<PatternRecord>,
+    learned: Vec<PatternRecord>,
+    net: MotionNet,
+}
+
+impl Knowledge {
+    /// Fresh knowledge: a network trained on the twelve PKB pairs, in PKB order.
+    pub fn from_pkb(pkb: &Pkb, net: &NetworkConfig) -> Result<Self, KnowledgeError> {
+        Self::from_pairs(pkb.records(), Vec::new(), net)
+    }
+
+    /// Knowledge trained on `pkb` then `learned`, in order.
+    pub fn from_pairs(
+        pkb: Vec<PatternRecord>,
+        learned: Vec<PatternRecord>,
+        cfg: &NetworkConfig,
+    ) -> Result<Self, KnowledgeError> {
+        let mut net = MotionNet::new(cfg)?;
+        for r in pkb.iter().chain(&learned) {
+            net.train(&r.pattern, r.motion)?;
+        }
+        Ok(Knowledge { pkb, learned, net })
+    }
+
+    /// The same pairs with a freshly trained network.
+    pub fn retrained(&self, cfg: &NetworkConfig) -> Result<Self, KnowledgeError> {
+        Self::from_pairs(self.pkb.clone(), self.learned.clone(), cfg)
+    }
+
+    /// Predicts the motion for a pattern.
+    pub fn predict(&self, pattern: &Pattern) -> Result<Recall, KnowledgeError> {
+        Ok(self.net.predict(pattern)?)
+    }
+
+    /// Learns a pair on-line and records it. On match-tracking overflow (the pattern lies in a
+    /// category box of another motion, [`Trained::category`] is `None`) the network learns
+    /// nothing and the pair is not recorded.
+    pub fn learn(
+        &mut self,
+        pattern: Pattern,
+        motion: PrimitiveMotion,
+        provenance: Provenance,
+    ) -> Result<Trained, KnowledgeError> {
+        let t = self.net.train(&pattern, motion)?;
+        if t.category.is_some() {
+            self.learned.push(PatternRecord { pattern, motion, provenance });
+        }
+        Ok(t)
+    }
+
+    /// The PKB pairs.
+    pub fn pkb(&self) -> &[PatternRecord] {
+        &self.pkb
+    }
+
+    /// The pairs learned on-line, in order.
+    pub fn learned(&self) -> &[PatternRecord] {
+        &self.learned
+    }
+
+    /// The network.
+    pub fn net(&self) -> &MotionNet {
+        &self.net
+    }
+
+    /// Committed ARTa categories.
+    pub fn categories(&self) -> usize {
+        self.net.categories()
+    }
+}

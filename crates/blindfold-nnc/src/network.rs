@@ -1,0 +1,79 @@
+//! The only module that talks to the `fuzzy-artmap` crate: ARTa on the 6-D F/T pattern, ARTb on
+//! the 6-D motion code ([`crate::encoding`]), map field between them.
+
+use crate::config::NetworkConfig;
+use crate::encoding;
+use blindfold_core::PrimitiveMotion;
+use fuzzy_artmap::{
+    ArtmapError, FuzzyArtParams, FuzzyArtmap, FuzzyArtmapParams, MatchTracking, OverflowPolicy, SearchRule,
+};
+use serde::{Deserialize, Serialize};
+
+/// Input dimension of ARTa (the F/T pattern) and of ARTb (the motion code).
+pub const DIM: usize = 6;
+
+/// The network's answer for one pattern.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recall {
+    /// The predicted primitive motion.
+    pub motion: PrimitiveMotion,
+    /// The ARTa category that won.
+    pub category: usize,
+}
+
+/// What training one pair did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trained {
+    /// ARTa category that coded the pattern, `None` on match-tracking overflow (nothing learned).
+    pub category: Option<usize>,
+    /// Whether a new ARTa category was committed.
+    pub new_category: bool,
+}
+
+/// Fuzzy ARTMAP from F/T patterns to primitive motions.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct MotionNet {
+    net: FuzzyArtmap,
+}
+
+impl MotionNet {
+    /// An untrained network with the paper's structure and `cfg`'s parameters (MT+, the paper's
+    /// search rule, overflow skips the input).
+    pub fn new(cfg: &NetworkConfig) -> Result<Self, ArtmapError> {
+        let params = FuzzyArtmapParams {
+            art_a: FuzzyArtParams { alpha: cfg.alpha, beta: cfg.beta, rho: cfg.rho_a_bar, search: SearchRule::Paper },
+            art_b: FuzzyArtParams { alpha: cfg.alpha, beta: cfg.beta, rho: cfg.rho_b, search: SearchRule::Paper },
+            rho_ab: cfg.rho_map,
+            match_tracking: MatchTracking::Plus { epsilon: cfg.match_tracking_epsilon },
+            overflow: OverflowPolicy::Skip,
+        }
+        .check()?;
+        Ok(MotionNet { net: FuzzyArtmap::new(params, DIM, DIM)? })
+    }
+
+    /// Trains one (pattern, motion) pair on-line.
+    pub fn train(&mut self, pattern: &[f64; DIM], motion: PrimitiveMotion) -> Result<Trained, ArtmapError> {
+        let out = self.net.train_one(pattern, &encoding::encode(motion))?;
+        Ok(Trained { category: out.art_a_category(), new_category: out.art_a_new() })
+    }
+
+    /// Predicts the motion for `pattern`.
+    pub fn predict(&self, pattern: &[f64; DIM]) -> Result<Recall, ArtmapError> {
+        // Allocation-free: the ARTb prototype (lower corner of its box) is the motion code, since
+        // each ARTb category holds one code at rho_b = 0.9 (see `encoding`).
+        let p = self.net.predict_category(pattern)?;
+        let motion = encoding::decode(self.net.art_b().lower_corner(p.art_b_category));
+        Ok(Recall { motion, category: p.art_a_category })
+    }
+
+    /// Number of committed ARTa categories.
+    pub fn categories(&self) -> usize {
+        self.net.art_a().len()
+    }
+
+    /// The underlying network.
+    pub fn artmap(&self) -> &FuzzyArtmap {
+        &self.net
+    }
+}

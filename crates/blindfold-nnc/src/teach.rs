@@ -1,0 +1,245 @@
+//! PKB formation by teaching (paper section 5.1, Fig. 6), automated, on any cell through the
+//! [`Workcell`] trait.
+//!
+//! The paper shows the robot how to react to each single F/T component: move the workpiece against
+//! a rigid object until the component appears, and pair that reading with the primitive motion
+//! that relieves it, which (with the sensor sign convention of `blindfold-core`) moves *along* the
+//! component. Our procedure, each from a fresh trial with the peg centred over the hole
+//! (`TrialSetup` offset 0), pushing in sub-steps of a fifth of the primitive step so the reading
+//! lands near the target instead of overshooting:
+//!
+//! | pattern | how it is produced | relieving motion |
+//! |---|---|---|
+//! | `Z-` | the first reading in free space (Fig. 6c: "minimum constraint forces") | Z- |
+//! | `Z+` | move `beside_hole_mm` to the side, press Z- onto the top face: `fz > 0` | Z+ |
+//! | `X±`, `Y±` | descend `insert_depth_steps` into the hole (no contact, centred), push ∓X / ∓Y into the wall | X± / Y± |
+//! | `Rx±`, `Ry±` | same depth, rotate ∓ about x / y until the peg wedges: `mx`, `my` | Rx± / Ry± |
+//! | `Rz±` | square peg, same depth, rotate ∓ about z: `mz` | Rz± |
+//!
+//! Each push stops at the first reading whose taught component has the relieving sign and reaches
+//! `target_fraction` of its range; the pattern is that reading, scaled.
+//!
+//! Two departures from Fig. 6, both forced by physics and documented in the PKB file:
+//! - Fig. 6(d)-(e) rotate the arm *in free space* so the payload's weight gives `mx`, `my`. A
+//!   25 mm x 32 mm aluminium peg tilted by a few degrees changes the moment by millinewton metres,
+//!   a thousandth of the range and buried in the sensor noise (a tared sensor shows only the
+//!   change). We rotate with the peg partly in the hole instead, where the walls resist the
+//!   rotation with a pure couple.
+//! - A lateral push on the peg is felt at the wrist with the lever-arm moment `m = r x f` about the
+//!   sensor origin (`|r|` about 0.1 m): the `X±`/`Y±` patterns carry `my`/`mx` as well as `fx`/`fy`.
+//!   That is what the sensor reads when the component is produced, so it is what the PKB holds.
+
+use crate::config::NncConfig;
+use crate::knowledge::{PKB_FORMAT, PKB_SCHEMA_VERSION, Pkb, PkbEntry};
+use crate::pattern::{PatternError, Scaling};
+use blindfold_core::{
+    Axis, CellError, Geometry, PoseIncrement, PrimitiveMotion, Sign, TrialSetup, Workcell, Wrench,
+};
+
+/// Pushes are made in sub-steps of `1 / PUSH_SUBDIVISION` of the primitive step.
+pub const PUSH_SUBDIVISION: usize = 5;
+
+/// Teaching failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TeachError {
+    /// The cell reported an error.
+    #[error("teaching {motion}: {what}: {source}")]
+    Cell {
+        /// The pattern being taught.
+        motion: PrimitiveMotion,
+        /// The phase.
+        what: &'static str,
+        /// The cell's error.
+        source: CellError,
+    },
+    /// A reading could not be scaled (out of range).
+    #[error("teaching {motion}: {source}")]
+    Pattern {
+        /// The pattern being taught.
+        motion: PrimitiveMotion,
+        /// The scaling error.
+        source: PatternError,
+    },
+    /// The component never reached the target within the push budget.
+    #[error(
+        "teaching {motion}: {component} reached {best:.3} of its range after {steps} push steps, target {target:.3}"
+    )]
+    TargetNotReached {
+        /// The pattern being taught.
+        motion: PrimitiveMotion,
+        /// The component pushed for.
+        component: &'static str,
+        /// Best fraction of the range reached with the relieving sign.
+        best: f64,
+        /// The target fraction.
+        target: f64,
+        /// Push steps made.
+        steps: usize,
+    },
+    /// F reached F_limit before the component reached the target.
+    #[error("teaching {motion}: F = {force:.2} reached F_limit {limit:.2} before the target")]
+    ForceLimit {
+        /// The pattern being taught.
+        motion: PrimitiveMotion,
+        /// F.
+        force: f64,
+        /// F_limit.
+        limit: f64,
+    },
+    /// Contact where there should be none (the descent into the hole touched something).
+    #[error("teaching {motion}: unexpected contact while {what} (F = {force:.2} N)")]
+    UnexpectedContact {
+        /// The pattern being taught.
+        motion: PrimitiveMotion,
+        /// The phase.
+        what: &'static str,
+        /// F.
+        force: f64,
+    },
+}
+
+struct Teacher<'a, C> {
+    cell: &'a mut C,
+    cfg: &'a NncConfig,
+    scaling: Scaling,
+    seed: u64,
+}
+
+impl<C: Workcell> Teacher<'_, C> {
+    fn cell_err(motion: PrimitiveMotion, what: &'static str) -> impl FnOnce(CellError) -> TeachError {
+        move |source| TeachError::Cell { motion, what, source }
+    }
+
+    fn begin(&mut self, motion: PrimitiveMotion, geometry: Geometry) -> Result<(), TeachError> {
+        let setup = TrialSetup { geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed: self.seed };
+        self.cell.begin_trial(&setup).map_err(Self::cell_err(motion, "starting the trial"))
+    }
+
+    fn read(&mut self, motion: PrimitiveMotion, what: &'static str) -> Result<Wrench, TeachError> {
+        self.cell.read_wrench().map_err(Self::cell_err(motion, what))
+    }
+
+    /// Moves `n` times by `inc` without expecting contact.
+    fn travel(
+        &mut self,
+        motion: PrimitiveMotion,
+        inc: PoseIncrement,
+        n: usize,
+        what: &'static str,
+    ) -> Result<(), TeachError> {
+        for _ in 0..n {
+            self.cell.move_relative(&inc).map_err(Self::cell_err(motion, what))?;
+            let w = self.read(motion, what)?;
+            let force = self.scaling.force(&w);
+            if force >= self.cfg.selection().free_space_threshold_n {
+                return Err(TeachError::UnexpectedContact { motion, what, force });
+            }
+        }
+        Ok(())
+    }
+
+    /// Pushes with `push` until `component` shows the sign that `motion` relieves and reaches
+    /// the target.
+    fn push_until(&mut self, motion: PrimitiveMotion, push: PrimitiveMotion) -> Result<Wrench, TeachError> {
+        let component = motion.axis().index();
+        let range = self.scaling.ranges()[component];
+        let sign = motion.sign().factor();
+        let target = self.cfg.teach().target_fraction;
+        let limit = self.cfg.selection().force_limit_n;
+        let inc = push.increment(self.cfg.steps()).scaled(1.0 / PUSH_SUBDIVISION as f64);
+        let budget = self.cfg.teach().max_push_steps * PUSH_SUBDIVISION;
+        let mut best = 0.0f64;
+        for _ in 0..budget {
+            self.cell.move_relative(&inc).map_err(Self::cell_err(motion, "pushing"))?;
+            let w = self.read(motion, "pushing")?;
+            self.scaling.pattern(&w).map_err(|source| TeachError::Pattern { motion, source })?;
+            let force = self.scaling.force(&w);
+            let fraction = sign * w.components()[component] / range;
+            best = best.max(fraction);
+            if fraction >= target {
+                return Ok(w);
+            }
+            if force >= limit {
+                return Err(TeachError::ForceLimit { motion, force, limit });
+            }
+        }
+        Err(TeachError::TargetNotReached {
+            motion,
+            component: blindfold_core::wrench::COMPONENT_NAMES[component],
+            best,
+            target,
+            steps: budget,
+        })
+    }
+
+    fn descend_into_hole(&mut self, motion: PrimitiveMotion) -> Result<(), TeachError> {
+        let down = PrimitiveMotion::ZMinus.increment(self.cfg.steps());
+        self.travel(motion, down, self.cfg.teach().insert_depth_steps, "descending into the hole")
+    }
+
+    fn entry(&self, motion: PrimitiveMotion, w: Wrench, taught_by: String) -> Result<PkbEntry, TeachError> {
+        let pattern = self.scaling.pattern(&w).map_err(|source| TeachError::Pattern { motion, source })?;
+        Ok(PkbEntry { motion, pattern, wrench: w, taught_by })
+    }
+
+    fn teach(&mut self, motion: PrimitiveMotion) -> Result<PkbEntry, TeachError> {
+        let t = *self.cfg.teach();
+        let depth_mm = t.insert_depth_steps as f64 * self.cfg.steps().linear_m() * 1e3;
+        match motion.axis() {
+            Axis::Z if motion.sign() == Sign::Minus => {
+                self.begin(motion, Geometry::Circular)?;
+                let w = self.read(motion, "reading in free space")?;
+                self.entry(motion, w, "free space at the approach pose (Fig. 6c)".into())
+            }
+            Axis::Z => {
+                self.begin(motion, Geometry::Circular)?;
+                let side = PoseIncrement { dx_m: self.cfg.steps().linear_m(), ..PoseIncrement::ZERO };
+                let n = (t.beside_hole_m / self.cfg.steps().linear_m()).ceil() as usize;
+                self.travel(motion, side, n, "moving beside the hole")?;
+                let w = self.push_until(motion, PrimitiveMotion::ZMinus)?;
+                self.entry(
+                    motion,
+                    w,
+                    format!("pressed Z- onto the top face {:.1} mm beside the hole (Fig. 6c)", t.beside_hole_m * 1e3),
+                )
+            }
+            axis => {
+                let geometry = if axis == Axis::Rz { Geometry::Square } else { Geometry::Circular };
+                self.begin(motion, geometry)?;
+                self.descend_into_hole(motion)?;
+                let push = motion.opposite();
+                let w = self.push_until(motion, push)?;
+                let what = if axis.is_linear() { "pushed" } else { "rotated" };
+                self.entry(
+                    motion,
+                    w,
+                    format!("{geometry} peg {depth_mm:.1} mm below the approach pose in the hole, {what} {push} (Fig. 6)"),
+                )
+            }
+        }
+    }
+}
+
+/// Teaches the twelve-pattern PKB on `cell` (see the module docs).
+///
+/// # Errors
+/// [`TeachError`] naming the pattern and the phase that failed.
+pub fn teach_pkb<C: Workcell>(cell: &mut C, cfg: &NncConfig, seed: u64, source: &str) -> Result<Pkb, TeachError> {
+    let mut teacher = Teacher { cell, cfg, scaling: Scaling::new(cfg.sensor()), seed };
+    let mut entries = Vec::with_capacity(12);
+    for motion in PrimitiveMotion::ALL {
+        entries.push(teacher.teach(motion)?);
+    }
+    Ok(Pkb {
+        format: PKB_FORMAT.to_string(),
+        schema_version: PKB_SCHEMA_VERSION,
+        force_range_n: cfg.sensor().force_range_n(),
+        torque_range_nm: cfg.sensor().torque_range_nm(),
+        source: format!(
+            "{source}; taught with target {:.2} of the range, seed {seed} (blindfold pkb teach)",
+            cfg.teach().target_fraction
+        ),
+        entries,
+    })
+}

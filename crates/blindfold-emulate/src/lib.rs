@@ -1,4 +1,24 @@
-//! Emulators of a KUKA RSI controller and an ATI Net F/T sensor, driven by the Blindfold simulator.
+//! Emulators of a KUKA RSI controller and an ATI Net F/T sensor, driven by any
+//! [`blindfold_core::Workcell`] (normally the simulator), so the hardware path can be tested end
+//! to end on 127.0.0.1.
 //!
-//! (Under construction: this crate is being written.)
+//! # Design
+//! Both emulators share one cell behind an `Arc<Mutex<W>>`, as the real robot and sensor share one
+//! physical world: the [`RobotEmulator`] applies each cycle's RSI correction to the cell's
+//! `move_relative` (converted back to metres and a rotation vector), and the [`SensorEmulator`]
+//! streams the cell's `read_wrench` in counts. Each behaves like the device where it matters for
+//! the PC side: the robot clocks datagrams on a fixed cycle, counts late replies and stops after
+//! too many (RSI's default: 100), and stops on a correction beyond its limits; the sensor serves
+//! start/stop/bias, buffered mode, READCALINFO, and injectable faults (dropout, frozen
+//! `ft_sequence`, status words).
+//!
+//! The emulators are tools for tests and demonstrations: the command line that runs them
+//! (`blindfold emulate`) refuses any address other than loopback.
 #![deny(missing_docs)]
+
+pub mod bench;
+pub mod robot;
+pub mod sensor;
+
+pub use robot::{RobotEmulator, RobotEmulatorReport, RobotEmulatorSettings, StopReason};
+pub use sensor::{Injection, SensorEmulator, SensorEmulatorSettings, SensorEmulatorStats};

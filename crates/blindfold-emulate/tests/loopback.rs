@@ -1,0 +1,248 @@
+//! The PC-side clients against the emulators on 127.0.0.1: motions reach the cell in SI, late
+//! replies stop the robot, limits stop it, the sensor streams the cell's wrench, faults stop the
+//! controller, and a sensor dropout ends in a safe stop with no motion after it.
+
+use blindfold_core::{CellError, ForceSensor, PoseIncrement, Robot, SplitCell, TrialSetup, Workcell, Wrench};
+use blindfold_emulate::{
+    Injection, RobotEmulator, RobotEmulatorSettings, SensorEmulator, SensorEmulatorSettings, StopReason,
+};
+use blindfold_netft::{Calibration, CalibrationSource, NetFtSensor, NetFtSettings, StreamMode};
+use blindfold_rsi::{Fault, RsiRobot, RsiSettings};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// A cell that records motions and reads a settable wrench.
+#[derive(Debug, Default)]
+struct Recording {
+    moves: Vec<PoseIncrement>,
+    wrench: Wrench,
+}
+
+impl Robot for Recording {
+    fn move_relative(&mut self, i: &PoseIncrement) -> Result<(), CellError> {
+        self.moves.push(*i);
+        Ok(())
+    }
+}
+impl ForceSensor for Recording {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        Ok(self.wrench)
+    }
+}
+impl Workcell for Recording {
+    fn begin_trial(&mut self, _: &TrialSetup) -> Result<(), CellError> {
+        Ok(())
+    }
+}
+
+fn rsi(cycle_ms: u64) -> RsiSettings {
+    RsiSettings {
+        listen: "127.0.0.1:0".parse().unwrap(),
+        cycle: Duration::from_millis(cycle_ms),
+        watchdog: Duration::from_millis(200),
+        move_timeout_margin: Duration::from_secs(3),
+        max_mm_per_cycle: 0.1,
+        max_deg_per_cycle: 0.1,
+        ..RsiSettings::default()
+    }
+}
+
+fn emu(target: std::net::SocketAddr, cycle_ms: u64) -> RobotEmulatorSettings {
+    RobotEmulatorSettings { cycle: Duration::from_millis(cycle_ms), ..RobotEmulatorSettings::new(target) }
+}
+
+fn sum(moves: &[PoseIncrement]) -> [f64; 6] {
+    moves.iter().fold([0.0; 6], |a, m| {
+        let c = m.components();
+        std::array::from_fn(|i| a[i] + c[i])
+    })
+}
+
+#[test]
+fn motions_reach_the_cell_in_si_split_within_the_limit() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let mut robot = RsiRobot::start(rsi(2).check().unwrap()).unwrap();
+    let e = RobotEmulator::start(emu(robot.local_addr(), 2), Arc::clone(&cell)).unwrap();
+    let a = PoseIncrement { dx_m: -0.25e-3, ..PoseIncrement::ZERO };
+    let b = PoseIncrement { drz_rad: -0.2_f64.to_radians(), ..PoseIncrement::ZERO };
+    robot.move_relative(&a).unwrap();
+    robot.move_relative(&b).unwrap();
+    // Completion is reported only once the robot has applied the last part.
+    let moves = cell.lock().unwrap().moves.clone();
+    assert_eq!(moves.len(), 3 + 2, "{moves:?}");
+    let s = sum(&moves);
+    assert!((s[0] - a.dx_m).abs() < 1e-12 && (s[5] - b.drz_rad).abs() < 1e-12, "{s:?}");
+    assert!(moves.iter().all(|m| m.dx_m.abs() <= 0.1e-3 + 1e-12));
+    let r = e.stop();
+    assert_eq!(r.moving_cycles, 5);
+    assert_eq!(r.stop, StopReason::Requested);
+    assert!(r.cycles > 5);
+}
+
+#[test]
+fn a_pc_that_stops_answering_makes_the_robot_stop_after_max_late() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let mut robot = RsiRobot::start(rsi(2).check().unwrap()).unwrap();
+    let e = RobotEmulator::start(RobotEmulatorSettings { max_late: 10, ..emu(robot.local_addr(), 2) }, cell).unwrap();
+    robot.wait_connected(Duration::from_secs(5)).unwrap();
+    robot.shutdown();
+    let t0 = Instant::now();
+    while !e.is_finished() {
+        assert!(t0.elapsed() < Duration::from_secs(10), "robot emulator did not stop");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let r = e.wait();
+    assert_eq!(r.stop, StopReason::TooManyLate { late: 10 });
+}
+
+#[test]
+fn the_robots_delay_count_reaches_the_pc() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let robot = RsiRobot::start(rsi(2).check().unwrap()).unwrap();
+    // The PC is reachable only after a while: the first cycles are late.
+    let target = robot.local_addr();
+    drop(robot);
+    let e = RobotEmulator::start(RobotEmulatorSettings { max_late: 1000, ..emu(target, 2) }, cell).unwrap();
+    std::thread::sleep(Duration::from_millis(30));
+    let late_before = e.report().late;
+    assert!(late_before > 0);
+    let robot = RsiRobot::start(RsiSettings { listen: target, ..rsi(2) }.check().unwrap()).unwrap();
+    robot.wait_connected(Duration::from_secs(5)).unwrap();
+    std::thread::sleep(Duration::from_millis(20));
+    assert!(robot.stats().robot_late >= late_before, "{:?}", robot.stats());
+    e.stop();
+}
+
+#[test]
+fn a_correction_beyond_the_robots_limits_stops_it_and_then_the_controller() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let mut robot = RsiRobot::start(rsi(2).check().unwrap()).unwrap();
+    // The robot accepts only 0.05 mm per cycle; the PC is configured for 0.1.
+    let e = RobotEmulator::start(
+        RobotEmulatorSettings { max_mm_per_cycle: 0.05, ..emu(robot.local_addr(), 2) },
+        Arc::clone(&cell),
+    )
+    .unwrap();
+    let err = robot.move_relative(&PoseIncrement { dz_m: -0.1e-3, ..PoseIncrement::ZERO }).unwrap_err();
+    assert!(matches!(err, CellError::Fault(_)), "{err}");
+    assert!(matches!(robot.fault(), Some(Fault::RobotSilent { .. })));
+    let r = e.wait();
+    assert!(matches!(r.stop, StopReason::CorrectionLimit { component: "Z", .. }), "{:?}", r.stop);
+    assert!(cell.lock().unwrap().moves.is_empty(), "the offending correction was not applied");
+}
+
+fn netft(addr: std::net::SocketAddr) -> NetFtSettings {
+    NetFtSettings {
+        calibration: CalibrationSource::Fixed(Calibration::SI_DEFAULT),
+        stale_after: Duration::from_millis(150),
+        ..NetFtSettings::new(addr)
+    }
+}
+
+#[test]
+fn sensor_streams_the_cells_wrench_with_queried_calibration_in_buffered_mode_across_the_wrap() {
+    let w = Wrench::new([1.25, -3.5, 12.0], [0.02, -0.01, 0.003]);
+    let cell = Arc::new(Mutex::new(Recording { wrench: w, ..Recording::default() }));
+    let cal = Calibration::new(1, 1, 1_000_000, 1_000_000).unwrap(); // lbf, lbf in
+    let s = SensorEmulatorSettings {
+        calib_listen: Some("127.0.0.1:0".parse().unwrap()),
+        calibration: cal,
+        first_rdt_sequence: u32::MAX - 50,
+        records_per_datagram: 5,
+        ..SensorEmulatorSettings::new("127.0.0.1:0".parse().unwrap())
+    };
+    let emu = SensorEmulator::start(s, Arc::clone(&cell)).unwrap();
+    let settings = NetFtSettings {
+        calibration: CalibrationSource::Query(emu.calib_addr().unwrap()),
+        mode: StreamMode::Buffered,
+        ..netft(emu.rdt_addr())
+    };
+    let mut ft = NetFtSensor::connect(settings).unwrap();
+    assert_eq!(ft.calibration(), cal);
+    let r = ft.read_wrench().unwrap();
+    for (a, b) in r.components().iter().zip(w.components()) {
+        assert!((a - b).abs() < 1e-5, "{r:?} vs {w:?}");
+    }
+    let t0 = Instant::now();
+    while ft.stats().records < 120 {
+        assert!(t0.elapsed() < Duration::from_secs(5));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let st = ft.stats();
+    assert_eq!((st.lost, st.reordered, st.malformed), (0, 0, 0), "{st:?}");
+    assert!(st.datagrams * 5 >= st.records, "buffered: several records per datagram");
+    assert!(ft.latest().unwrap().record.rdt_sequence < 1000, "wrapped around");
+    // Bias: the reading becomes ~zero.
+    ft.bias().unwrap();
+    let b = ft.read_wrench().unwrap();
+    assert!(b.force_magnitude_n() < 1e-5, "{b:?}");
+    drop(ft);
+    let es = emu.stop();
+    assert_eq!((es.calib_queries, es.biases), (1, 1));
+}
+
+#[test]
+fn injected_status_fault_and_frozen_sensor_stop_the_controller() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let emu =
+        SensorEmulator::start(SensorEmulatorSettings::new("127.0.0.1:0".parse().unwrap()), Arc::clone(&cell)).unwrap();
+    let mut ft = NetFtSensor::connect(netft(emu.rdt_addr())).unwrap();
+    assert!(ft.read_wrench().is_ok());
+    emu.inject(Injection::Status(0x0000_0100));
+    let t0 = Instant::now();
+    let e = loop {
+        match ft.read_wrench() {
+            Ok(_) => assert!(t0.elapsed() < Duration::from_secs(5)),
+            Err(e) => break e,
+        }
+    };
+    assert!(matches!(e, CellError::Fault(_)), "{e}");
+
+    let mut ft2 = {
+        emu.inject(Injection::None);
+        drop(ft);
+        NetFtSensor::connect(netft(emu.rdt_addr())).unwrap()
+    };
+    emu.inject(Injection::FreezeFtSequence);
+    std::thread::sleep(Duration::from_millis(250));
+    let e = ft2.read_wrench().unwrap_err();
+    assert!(matches!(e, CellError::Fault(ref m) if m.contains("stale")), "{e}");
+}
+
+/// A minimal force-guided loop, generic over the traits like the real controller: step down
+/// until the sensor reads a contact, at most `steps` steps.
+fn descend<C: Robot + ForceSensor>(cell: &mut C, steps: usize) -> Result<usize, CellError> {
+    for k in 0..steps {
+        let w = cell.read_wrench()?;
+        if w.fz_n > 5.0 {
+            return Ok(k);
+        }
+        cell.move_relative(&PoseIncrement { dz_m: -0.1e-3, ..PoseIncrement::ZERO })?;
+    }
+    Ok(steps)
+}
+
+#[test]
+fn sensor_dropout_ends_in_a_safe_stop_with_no_motion_after_it() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let robot = RsiRobot::start(rsi(2).check().unwrap()).unwrap();
+    let remu = RobotEmulator::start(emu(robot.local_addr(), 2), Arc::clone(&cell)).unwrap();
+    let semu =
+        SensorEmulator::start(SensorEmulatorSettings::new("127.0.0.1:0".parse().unwrap()), Arc::clone(&cell)).unwrap();
+    let sensor = NetFtSensor::connect(netft(semu.rdt_addr())).unwrap();
+    let mut c = SplitCell { robot, sensor };
+    assert_eq!(descend(&mut c, 5).unwrap(), 5);
+    assert_eq!(cell.lock().unwrap().moves.len(), 5);
+    semu.inject(Injection::Dropout);
+    let err = descend(&mut c, 1000).unwrap_err();
+    assert!(matches!(err, CellError::Timeout { .. }), "{err}");
+    let moved_at_error = cell.lock().unwrap().moves.len();
+    // The sensor fault is latched: a retry fails at once, before any motion.
+    semu.inject(Injection::None);
+    assert!(descend(&mut c, 1000).is_err());
+    std::thread::sleep(Duration::from_millis(50));
+    assert_eq!(cell.lock().unwrap().moves.len(), moved_at_error, "no motion after the dropout");
+    // The robot kept being fed zero corrections all along: it is still streaming, not faulted.
+    assert!(c.robot.fault().is_none());
+    remu.stop();
+}

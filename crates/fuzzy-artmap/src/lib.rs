@@ -1,4 +1,101 @@
-//! Fuzzy ART, Fuzzy ARTMAP and simplified ARTMAP (Carpenter et al. 1992): incremental, stable, fast, with persistence.
+//! Fuzzy ART, Fuzzy ARTMAP and simplified ARTMAP (Carpenter, Grossberg, Markuzon, Reynolds & Rosen, IEEE Trans.
+//! Neural Networks 3(5), 1992): incremental, stable, fast, with persistence.
 //!
-//! (Under construction: this crate is being written.)
+//! Equation numbers in this crate are the 1992 paper's.
+//!
+//! # Overview
+//! - [`FuzzyArt`]: one unsupervised module (clustering): complement coding (eq. 16), choice (eq. 2), vigilance
+//!   (eq. 7), learning (eq. 11) with fast learning (`beta = 1`) or fast-commit slow-recode (`beta < 1`).
+//! - [`FuzzyArtmap`]: ARTa -> map field -> ARTb, with match tracking (eqs. 34-36); what the peg-in-hole controller
+//!   uses (`rho_a_bar = 0.2`, `rho_b = 0.9`, `rho_ab = 0.7`, `beta = 1`).
+//! - [`SimplifiedArtmap`]: ARTa with integer class labels instead of ARTb (what `blindfold artmap` fits).
+//! - Parameters are plain structs validated by `check()` into `Valid*` types ([`FuzzyArtParams::check`],
+//!   [`FuzzyArtmapParams::check`], [`SimplifiedArtmapParams::check`]); the algorithms only take the valid types.
+//! - Every input is checked (length, finite, in [0, 1]) and rejected with an [`ArtmapError`], never clipped.
+//! - Introspection: [`FuzzyArt::len`], [`FuzzyArt::weights`] (the hyperbox, [`FuzzyArt::lower_corner`],
+//!   [`FuzzyArt::upper_corner`]), [`FuzzyArt::counts`] (patterns absorbed), [`FuzzyArtmap::map_field`].
+//! - Persistence: serde on every model, and `to_json_string` / `from_json_str` with a schema version
+//!   ([`persist`]); a loaded model predicts bit-identically.
+//! - [`datasets::circle_in_square`] and [`benchmark::circle_bench`] for the paper's benchmark.
+//!
+//! ```
+//! use fuzzy_artmap::{datasets, Epochs, SimplifiedArtmap, SimplifiedArtmapParams};
+//! let train = datasets::circle_in_square(1_000, 1);
+//! let test = datasets::circle_in_square(1_000, 2);
+//! let mut net = SimplifiedArtmap::new(SimplifiedArtmapParams::default().check()?, 2)?;
+//! net.train_batch(&train.inputs, &train.labels, Epochs::Fixed(1))?;
+//! assert!(net.accuracy(&test.inputs, &test.labels)? > 0.85);
+//! # Ok::<(), fuzzy_artmap::ArtmapError>(())
+//! ```
+//!
+//! # Design decisions
+//! **Search rule.** In the paper the uncommitted node takes part in the choice competition with
+//! `T_u = M / (alpha + 2M)` (eq. 17 with `w = 1`): a committed category with `T_j < T_u` is never searched, because
+//! the uncommitted node wins first and always resonates. That is the default, [`SearchRule::Paper`]. Many
+//! implementations instead try every committed category before committing a new one; that is
+//! [`SearchRule::Exhaustive`]. The two give different networks whenever a category with `T_j < T_u` would pass
+//! the vigilance test (large `alpha`, low vigilance, noisy data). Ties in `T_j` go to the lowest index, and
+//! categories are numbered in commitment order.
+//!
+//! **Match tracking.** [`MatchTracking::Plus`] (MT+, the paper, `epsilon > 0`), [`MatchTracking::Minus`] (MT-,
+//! the Boston University code, `epsilon < 0`) and [`MatchTracking::Zero`] (MT0). After a map-field mismatch on
+//! `J`, `rho_a <- |A ∧ w_J| / |A| + epsilon` (eq. 36), `J` stays reset, and the search continues; the baseline
+//! `rho_a_bar` is restored at the start of every input.
+//!
+//! **Overflow.** When match tracking drives `rho_a` above 1 no category can resonate (not even an uncommitted one,
+//! whose match is exactly 1). As in the paper F2 shuts down for that input and *nothing* is learned: no ARTa or
+//! ARTb category is committed or changed, so no duplicate is ever created. [`OverflowPolicy::Skip`] (default)
+//! reports it in the outcome; [`OverflowPolicy::Error`] returns [`ArtmapError::MatchTrackingOverflow`]. With
+//! MT+ this happens when an input equals (to within about `M * epsilon`) a point category of another class, e.g.
+//! identical inputs with different labels: the first label is kept (details on [`FuzzyArtmap`]). An input inside
+//! a larger box of another class has match `|w_J| / M < 1` and gets a category of its own.
+//!
+//! **Memory layout.** Each module keeps its weights twice: row-major (`weights(j)` is one contiguous slice, what
+//! persistence and introspection use) and column-major, a structure of arrays `cols[k][j]`, plus the precomputed
+//! denominators `alpha + |w_j|`. The choice of every category for one input is then a loop over categories in
+//! chunks of 8 lanes, each lane doing `2M` branch-free min/add and one divide, which the compiler vectorises
+//! (AVX2 when the CPU has it, detected at run time, else SSE2; both give bit-identical results because each
+//! category's sum is always taken in the same order with IEEE operations and no fused multiply-add).
+//! `|I ∧ w_j|` is computed once per category and input and reused for the choice (eq. 2) and the match (eq. 7).
+//! The complement-coded input is never materialised. Storage is `f64`: the same type as the inputs, so a saved
+//! and loaded model is bit-identical without any conversion argument.
+//!
+//! **No allocation per input.** Prediction (`predict_category`, [`SimplifiedArtmap::predict`],
+//! [`FuzzyArt::choose`]) takes `&self` and streams an argmax without any buffer. Training reuses per-module
+//! scratch buffers; memory only grows when a category is committed.
+//!
+//! **Test mode.** Prediction picks `argmax_j T_j` over committed ARTa categories without a vigilance test (as the
+//! paper's test mode), and returns [`ArtmapError::Untrained`] when none is committed, never a sentinel index.
 #![deny(missing_docs)]
+
+mod art;
+mod artmap;
+pub mod benchmark;
+pub mod datasets;
+mod errors;
+mod hyperparams;
+mod kernel;
+pub mod persist;
+mod simplified;
+
+pub use art::{ArtOutcome, BatchReport, Choice, FuzzyArt};
+pub use artmap::{FuzzyArtmap, PredictedCategory, Prediction, TrainOutcome};
+pub use errors::ArtmapError;
+pub use hyperparams::{
+    FuzzyArtParams, FuzzyArtmapParams, MatchTracking, OverflowPolicy, SearchRule, SimplifiedArtmapParams,
+    ValidFuzzyArtParams, ValidFuzzyArtmapParams, ValidSimplifiedArtmapParams,
+};
+pub use simplified::{LabelOutcome, LabelPrediction, SimplifiedArtmap};
+
+/// How long batch training runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Epochs {
+    /// Exactly this many epochs.
+    Fixed(usize),
+    /// Until an epoch is quiet (nothing committed or changed, no reset: see [`BatchReport::converged`]), at most
+    /// `max` epochs.
+    UntilConverged {
+        /// Upper bound on the number of epochs.
+        max: usize,
+    },
+}

@@ -1,0 +1,629 @@
+//! Fuzzy ART (Carpenter, Grossberg & Rosen 1991; the ARTa and ARTb modules of the 1992 Fuzzy ARTMAP paper).
+
+use crate::hyperparams::{MatchTracking, SearchRule, ValidFuzzyArtParams};
+use crate::{ArtmapError, Epochs, kernel};
+use serde::{Deserialize, Serialize};
+
+/// Checks that `x` is a valid raw input of dimension `dim`: right length, finite, in [0, 1]. Never clips.
+pub(crate) fn check_input(x: &[f64], dim: usize, input: &'static str) -> Result<(), ArtmapError> {
+    if x.len() != dim {
+        return Err(ArtmapError::DimensionMismatch { input, expected: dim, found: x.len() });
+    }
+    for (index, &value) in x.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(ArtmapError::NonFinite { input, index, value });
+        }
+        if !(0.0..=1.0).contains(&value) {
+            return Err(ArtmapError::OutOfRange { input, index, value });
+        }
+    }
+    Ok(())
+}
+
+/// `|x|`, summed left to right (the order every other sum of the crate uses).
+fn l1(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |s, &v| s + v)
+}
+
+/// Result of one unsupervised Fuzzy ART presentation ([`FuzzyArt::train_one`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArtOutcome {
+    /// The category that resonated and learned the input.
+    pub category: usize,
+    /// Whether that category was committed by this input.
+    pub newly_committed: bool,
+    /// How many categories were reset by the vigilance test (eq. 7) before resonance.
+    pub vigilance_resets: u32,
+}
+
+/// The winning category of a test-mode choice ([`FuzzyArt::choose`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Choice {
+    /// `J = argmax_j T_j` over committed categories, ties to the lowest index.
+    pub category: usize,
+    /// `T_J` (eq. 2).
+    pub choice: f64,
+}
+
+/// Outcome of a search, before any learning.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Search {
+    /// `Some(j)`: committed category `j` resonates; `None`: the uncommitted node does.
+    Resonance { category: Option<usize>, vigilance_resets: u32, mt_resets: u32 },
+    /// Match tracking drove the vigilance above 1.
+    Overflow { rho: f64, vigilance_resets: u32, mt_resets: u32 },
+}
+
+/// What [`FuzzyArt::learn`] did.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Learned {
+    pub(crate) category: usize,
+    pub(crate) newly_committed: bool,
+    /// Some weight changed (always true for a new category).
+    pub(crate) changed: bool,
+}
+
+/// Reusable per-input buffers, so that training allocates nothing per input (only when a category is committed
+/// and the buffers grow by one).
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    /// `s_j = |I ∧ w_j|`, computed once per category and input and reused for choice (eq. 2) and match (eq. 7).
+    s: Vec<f64>,
+    /// `T_j`; a reset category is marked with [`RESET`].
+    t: Vec<f64>,
+}
+
+/// Marks a reset category in the scratch choice vector. `T_j >= 0` always, so no live category has this value.
+const RESET: f64 = -1.0;
+
+/// A Fuzzy ART module: complement coding, choice (eq. 2), vigilance (eq. 7), learning (eq. 11), fast learning or
+/// fast-commit slow-recode. Usable alone for clustering, and as ARTa and ARTb inside
+/// [`FuzzyArtmap`](crate::FuzzyArtmap) and [`SimplifiedArtmap`](crate::SimplifiedArtmap).
+///
+/// Inputs are raw vectors `a` in `[0, 1]^M`; the module complement-codes them into `I = (a, 1 - a)` (eq. 16), so
+/// `|I| = M` for every input and the weights it exposes have `2M` components. A category's weight
+/// `w_j = (u_j, v_j^c)` codes the hyperbox with lower corner `u_j` and upper corner `v_j` (eq. 32 of the 1991 paper).
+///
+/// ```
+/// use fuzzy_artmap::{FuzzyArt, FuzzyArtParams, SearchRule};
+/// let params = FuzzyArtParams { alpha: 0.001, beta: 1.0, rho: 0.8, search: SearchRule::Paper }.check()?;
+/// let mut art = FuzzyArt::new(params, 2)?;
+/// for x in [[0.25, 0.25], [0.375, 0.25], [0.875, 0.75]] {
+///     art.train_one(&x)?;
+/// }
+/// assert_eq!(art.len(), 2); // two clusters
+/// assert_eq!(art.weights(0), &[0.25, 0.25, 0.625, 0.75]); // complement-coded (u, 1 - v)
+/// assert_eq!(art.lower_corner(0), &[0.25, 0.25]);
+/// assert_eq!(art.upper_corner(0), vec![0.375, 0.25]);
+/// assert_eq!(art.counts(0), 2);
+/// assert_eq!(art.choose(&[0.3, 0.25])?.category, 0);
+/// # Ok::<(), fuzzy_artmap::ArtmapError>(())
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(try_from = "FuzzyArtRaw", into = "FuzzyArtRaw")]
+pub struct FuzzyArt {
+    params: ValidFuzzyArtParams,
+    /// Raw input dimension `M` (weights have `2M` components).
+    dim: usize,
+    /// Canonical storage, row-major: category `j` is `weights[j * 2M .. (j + 1) * 2M]`.
+    weights: Vec<f64>,
+    /// Patterns absorbed by each category (presentations in which it resonated and learned).
+    counts: Vec<u64>,
+    /// Column-major mirror of `weights` (`cols[k][j]`), the layout the SIMD kernel reads. Derived.
+    cols: Vec<Vec<f64>>,
+    /// `alpha + |w_j|`, the denominator of eq. 2, computed once when `w_j` changes. Derived.
+    denom: Vec<f64>,
+    scratch: Scratch,
+}
+
+impl PartialEq for FuzzyArt {
+    /// Equal parameters, dimension, weights (bitwise-equal as f64 values) and counts.
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params
+            && self.dim == other.dim
+            && self.weights == other.weights
+            && self.counts == other.counts
+    }
+}
+
+impl FuzzyArt {
+    /// An empty module for raw inputs of dimension `dim >= 1`.
+    pub fn new(params: ValidFuzzyArtParams, dim: usize) -> Result<Self, ArtmapError> {
+        Self::with_name(params, dim, "a")
+    }
+
+    pub(crate) fn with_name(params: ValidFuzzyArtParams, dim: usize, input: &'static str) -> Result<Self, ArtmapError> {
+        if dim == 0 {
+            return Err(ArtmapError::ZeroDimension { input });
+        }
+        Ok(Self {
+            params,
+            dim,
+            weights: Vec::new(),
+            counts: Vec::new(),
+            cols: vec![Vec::new(); 2 * dim],
+            denom: Vec::new(),
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// The validated parameters.
+    pub fn params(&self) -> ValidFuzzyArtParams {
+        self.params
+    }
+
+    /// Raw input dimension `M`.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Number of committed categories.
+    pub fn len(&self) -> usize {
+        self.denom.len()
+    }
+
+    /// Whether no category is committed yet.
+    pub fn is_empty(&self) -> bool {
+        self.denom.is_empty()
+    }
+
+    /// Complement-coded weight `w_j` (`2M` values): the first `M` are the hyperbox's lower corner `u_j`, the last
+    /// `M` are `1 - v_j` for its upper corner `v_j`.
+    ///
+    /// # Panics
+    /// If `j >= self.len()`, like slice indexing. Use [`FuzzyArt::get_weights`] for a checked version.
+    pub fn weights(&self, j: usize) -> &[f64] {
+        let w = 2 * self.dim;
+        &self.weights[j * w..(j + 1) * w]
+    }
+
+    /// Checked [`FuzzyArt::weights`].
+    pub fn get_weights(&self, j: usize) -> Option<&[f64]> {
+        (j < self.len()).then(|| self.weights(j))
+    }
+
+    /// All weights, row-major: category `j` is `[j * 2M, (j + 1) * 2M)`.
+    pub fn all_weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Lower corner `u_j` of category `j`'s hyperbox (the first half of `w_j`). Panics if `j >= len()`.
+    pub fn lower_corner(&self, j: usize) -> &[f64] {
+        &self.weights(j)[..self.dim]
+    }
+
+    /// Upper corner `v_j = 1 - (second half of w_j)` of category `j`'s hyperbox. Panics if `j >= len()`.
+    pub fn upper_corner(&self, j: usize) -> Vec<f64> {
+        self.weights(j)[self.dim..].iter().map(|&w| 1.0 - w).collect()
+    }
+
+    /// `|w_j|`. A category's hyperbox has size `M - |w_j|` (sum of its side lengths). Panics if `j >= len()`.
+    pub fn norm(&self, j: usize) -> f64 {
+        l1(self.weights(j))
+    }
+
+    /// Number of training patterns category `j` absorbed (resonated with and learned, including the one that
+    /// committed it). Panics if `j >= len()`.
+    pub fn counts(&self, j: usize) -> u64 {
+        self.counts[j]
+    }
+
+    /// Checks a raw input without presenting it.
+    pub fn check_input(&self, a: &[f64]) -> Result<(), ArtmapError> {
+        check_input(a, self.dim, "a")
+    }
+
+    /// Presents one input on-line: search, resonance and learning. Cannot overflow (`rho <= 1` and the
+    /// uncommitted node always matches perfectly).
+    pub fn train_one(&mut self, a: &[f64]) -> Result<ArtOutcome, ArtmapError> {
+        self.check_input(a)?;
+        match self.search(a, None, |_| true) {
+            Search::Resonance { category, vigilance_resets, .. } => {
+                let l = self.learn(a, category);
+                Ok(ArtOutcome { category: l.category, newly_committed: l.newly_committed, vigilance_resets })
+            }
+            Search::Overflow { .. } => unreachable!("no match tracking in unsupervised Fuzzy ART"),
+        }
+    }
+
+    /// Trains on `inputs` in order for a number of epochs. Every input is validated before any is learned.
+    /// Converged means an epoch in which every input resonated with its first choice and nothing changed.
+    pub fn train_batch<A: AsRef<[f64]>>(&mut self, inputs: &[A], epochs: Epochs) -> Result<BatchReport, ArtmapError> {
+        for a in inputs {
+            self.check_input(a.as_ref())?;
+        }
+        run_epochs(epochs, || {
+            let mut e = EpochStats::default();
+            for a in inputs {
+                let a = a.as_ref();
+                if let Search::Resonance { category, vigilance_resets, .. } = self.search(a, None, |_| true) {
+                    let l = self.learn(a, category);
+                    e.add(l.newly_committed, l.changed, vigilance_resets, 0, false);
+                }
+            }
+            e
+        })
+    }
+
+    /// Test mode: `J = argmax_j T_j` over the committed categories (eq. 2), ties to the lowest index, without a
+    /// vigilance test and without learning. [`ArtmapError::Untrained`] when no category is committed.
+    /// Allocation-free.
+    pub fn choose(&self, a: &[f64]) -> Result<Choice, ArtmapError> {
+        self.check_input(a)?;
+        self.choose_unchecked(a).ok_or(ArtmapError::Untrained)
+    }
+
+    pub(crate) fn choose_unchecked(&self, a: &[f64]) -> Option<Choice> {
+        kernel::best(&self.cols, &self.denom, a).map(|(category, choice)| Choice { category, choice })
+    }
+
+    /// `T_u = |I ∧ 1| / (alpha + |1|) = M / (alpha + 2M)`: the choice of the uncommitted node (eq. 17).
+    pub fn uncommitted_choice(&self) -> f64 {
+        let m = self.dim as f64;
+        m / (self.params.alpha() + 2.0 * m)
+    }
+
+    /// The search of one presentation, without learning. `mt`: match tracking on a rejection by `accept` (ARTMAP);
+    /// `None` means `accept` is always true. The baseline vigilance `rho` is restored here for every input.
+    pub(crate) fn search(
+        &mut self,
+        a: &[f64],
+        mt: Option<MatchTracking>,
+        mut accept: impl FnMut(usize) -> bool,
+    ) -> Search {
+        let n = self.len();
+        let m = self.dim as f64;
+        // The paper's rule: committed nodes with T_j < T_u lose to the uncommitted node, which always resonates, so
+        // they are never searched. Exhaustive: every committed node is (T_j >= 0 > RESET).
+        let floor = match self.params.search() {
+            SearchRule::Paper => self.uncommitted_choice(),
+            SearchRule::Exhaustive => 0.0,
+        };
+        let Scratch { s, t } = &mut self.scratch;
+        // |I ∧ w_j| once per category (reused for eq. 2 and eq. 7), T_j for all j (eq. 2).
+        kernel::scores(&self.cols, &self.denom, a, &mut s[..n], &mut t[..n]);
+        let mut rho = self.params.rho();
+        let (mut vigilance_resets, mut mt_resets) = (0u32, 0u32);
+        loop {
+            if rho > 1.0 {
+                // No node, committed (match <= 1) or not (match = 1), can pass eq. 7 any more.
+                return Search::Overflow { rho, vigilance_resets, mt_resets };
+            }
+            // Next candidate: the largest live T_j, ties to the lowest index.
+            let (mut j, mut tj) = (usize::MAX, RESET);
+            for (i, &ti) in t[..n].iter().enumerate() {
+                if ti > tj {
+                    tj = ti;
+                    j = i;
+                }
+            }
+            if j == usize::MAX || tj < floor {
+                // The uncommitted node wins the competition; its match |I ∧ 1| / |I| = 1 >= rho.
+                return Search::Resonance { category: None, vigilance_resets, mt_resets };
+            }
+            let match_j = s[j] / m; // |I ∧ w_J| / |I|, |I| = M (eq. 7)
+            if match_j < rho {
+                t[j] = RESET;
+                vigilance_resets += 1;
+                continue;
+            }
+            if accept(j) {
+                return Search::Resonance { category: Some(j), vigilance_resets, mt_resets };
+            }
+            // Map-field mismatch: match tracking (eq. 36), J stays reset for the rest of this input.
+            t[j] = RESET;
+            mt_resets += 1;
+            rho = match_j + mt.map_or(0.0, |mt| mt.epsilon());
+        }
+    }
+
+    /// Learning in resonance (eq. 11): commits a new category `w = I` (fast commit, `I ∧ 1 = I`) or recodes `j`:
+    /// `w <- beta (I ∧ w) + (1 - beta) w`. With slow recode the result is capped at the old weight, so rounding
+    /// can never make a weight grow (the monotone decrease the stability results rest on).
+    pub(crate) fn learn(&mut self, a: &[f64], category: Option<usize>) -> Learned {
+        let dim = self.dim;
+        let width = 2 * dim;
+        let comp = |k: usize| if k < dim { a[k] } else { 1.0 - a[k - dim] };
+        match category {
+            None => {
+                let j = self.len();
+                for k in 0..width {
+                    let v = comp(k);
+                    self.weights.push(v);
+                    self.cols[k].push(v);
+                }
+                let norm = l1(self.weights(j));
+                self.denom.push(self.params.alpha() + norm);
+                self.counts.push(1);
+                self.scratch.s.push(0.0);
+                self.scratch.t.push(0.0);
+                Learned { category: j, newly_committed: true, changed: true }
+            }
+            Some(j) => {
+                let beta = self.params.beta();
+                let mut changed = false;
+                for k in 0..width {
+                    let old = self.weights[j * width + k];
+                    let meet = if comp(k) < old { comp(k) } else { old };
+                    let new = if beta == 1.0 || meet == old {
+                        meet
+                    } else {
+                        let v = beta * meet + (1.0 - beta) * old;
+                        if v < old { v } else { old }
+                    };
+                    if new != old {
+                        changed = true;
+                        self.weights[j * width + k] = new;
+                        self.cols[k][j] = new;
+                    }
+                }
+                if changed {
+                    self.denom[j] = self.params.alpha() + l1(self.weights(j));
+                }
+                self.counts[j] += 1;
+                Learned { category: j, newly_committed: false, changed }
+            }
+        }
+    }
+
+    /// Saves as human-readable JSON with a schema version (see [`crate::persist`]).
+    pub fn to_json_string(&self) -> String {
+        crate::persist::to_json(crate::persist::Kind::FuzzyArt, self)
+    }
+
+    /// Loads what [`FuzzyArt::to_json_string`] wrote. The loaded module is identical (bitwise weights).
+    pub fn from_json_str(s: &str) -> Result<Self, ArtmapError> {
+        crate::persist::from_json(crate::persist::Kind::FuzzyArt, s)
+    }
+
+    fn rebuild_derived(&mut self) {
+        let width = 2 * self.dim;
+        let n = self.weights.len() / width;
+        self.cols = (0..width).map(|k| (0..n).map(|j| self.weights[j * width + k]).collect()).collect();
+        self.denom = (0..n).map(|j| self.params.alpha() + l1(self.weights(j))).collect();
+        self.scratch = Scratch { s: vec![0.0; n], t: vec![0.0; n] };
+    }
+}
+
+/// Per-epoch counters of batch training.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct EpochStats {
+    pub(crate) committed: usize,
+    pub(crate) changed: usize,
+    pub(crate) resets: u64,
+    pub(crate) mt_resets: u64,
+    pub(crate) overflows: usize,
+}
+
+impl EpochStats {
+    pub(crate) fn add(
+        &mut self,
+        committed: bool,
+        changed: bool,
+        vigilance_resets: u32,
+        mt_resets: u32,
+        overflow: bool,
+    ) {
+        self.committed += usize::from(committed);
+        self.changed += usize::from(changed);
+        self.resets += u64::from(vigilance_resets) + u64::from(mt_resets);
+        self.mt_resets += u64::from(mt_resets);
+        self.overflows += usize::from(overflow);
+    }
+
+    /// Nothing changed and every input resonated with its first choice: the next epoch would be identical, and
+    /// test-mode prediction (the first choice) reproduces every training target.
+    fn quiet(&self) -> bool {
+        self.committed == 0 && self.changed == 0 && self.resets == 0 && self.overflows == 0
+    }
+}
+
+/// What batch training did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub struct BatchReport {
+    /// Epochs run.
+    pub epochs: usize,
+    /// Whether the last epoch was quiet: no category committed, no weight changed, no reset and no overflow, i.e.
+    /// every input resonated with its first choice. The network is then a fixed point of training and predicts
+    /// every training target.
+    pub converged: bool,
+    /// Categories committed over all epochs.
+    pub categories_committed: usize,
+    /// Map-field mismatches (match-tracking resets) over all epochs.
+    pub match_tracking_resets: u64,
+    /// Inputs skipped by the overflow policy over all epochs (in the last epoch alone: `last_epoch_overflows`).
+    pub overflows: usize,
+    /// Inputs skipped by the overflow policy in the last epoch.
+    pub last_epoch_overflows: usize,
+}
+
+pub(crate) fn run_epochs(epochs: Epochs, mut epoch: impl FnMut() -> EpochStats) -> Result<BatchReport, ArtmapError> {
+    let (max, stop_when_converged) = match epochs {
+        Epochs::Fixed(n) => (n, false),
+        Epochs::UntilConverged { max } => (max, true),
+    };
+    let mut r = BatchReport {
+        epochs: 0,
+        converged: false,
+        categories_committed: 0,
+        match_tracking_resets: 0,
+        overflows: 0,
+        last_epoch_overflows: 0,
+    };
+    while r.epochs < max {
+        let e = epoch();
+        r.epochs += 1;
+        r.converged = e.quiet();
+        r.categories_committed += e.committed;
+        r.match_tracking_resets += e.mt_resets;
+        r.overflows += e.overflows;
+        r.last_epoch_overflows = e.overflows;
+        if stop_when_converged && r.converged {
+            break;
+        }
+    }
+    Ok(r)
+}
+
+/// The serialised form: parameters, dimension and one entry per category. Derived arrays are rebuilt on load with
+/// the same arithmetic, so the loaded module is bit-identical.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FuzzyArtRaw {
+    params: ValidFuzzyArtParams,
+    dim: usize,
+    categories: Vec<CategoryRaw>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CategoryRaw {
+    /// Complement-coded weight, `2 * dim` values in [0, 1].
+    w: Vec<f64>,
+    /// Patterns absorbed.
+    count: u64,
+}
+
+impl From<FuzzyArt> for FuzzyArtRaw {
+    fn from(art: FuzzyArt) -> Self {
+        let categories =
+            (0..art.len()).map(|j| CategoryRaw { w: art.weights(j).to_vec(), count: art.counts[j] }).collect();
+        FuzzyArtRaw { params: art.params, dim: art.dim, categories }
+    }
+}
+
+impl TryFrom<FuzzyArtRaw> for FuzzyArt {
+    type Error = ArtmapError;
+    fn try_from(raw: FuzzyArtRaw) -> Result<Self, ArtmapError> {
+        let bad = |reason: String| ArtmapError::InconsistentModel { reason };
+        if raw.dim == 0 {
+            return Err(bad("dim is 0".into()));
+        }
+        let mut art = FuzzyArt::new(raw.params, raw.dim)?;
+        for (j, c) in raw.categories.into_iter().enumerate() {
+            if c.w.len() != 2 * raw.dim {
+                return Err(bad(format!("category {j} has {} weights, expected {}", c.w.len(), 2 * raw.dim)));
+            }
+            if let Some((k, v)) = c.w.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
+                return Err(bad(format!("category {j} weight {k} = {v} is outside [0, 1]")));
+            }
+            if c.count == 0 {
+                return Err(bad(format!("category {j} absorbed 0 patterns (a committed category absorbed >= 1)")));
+            }
+            art.weights.extend_from_slice(&c.w);
+            art.counts.push(c.count);
+        }
+        art.rebuild_derived();
+        Ok(art)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::FuzzyArtParams;
+
+    fn art(rho: f64, search: SearchRule, alpha: f64) -> FuzzyArt {
+        FuzzyArt::new(FuzzyArtParams { alpha, beta: 1.0, rho, search }.check().unwrap(), 1).unwrap()
+    }
+
+    #[test]
+    fn complement_coding_and_fast_commit() {
+        let mut a = art(0.5, SearchRule::Paper, 0.001);
+        let o = a.train_one(&[0.25]).unwrap();
+        assert!(o.newly_committed);
+        assert_eq!(a.weights(0), &[0.25, 0.75]);
+        assert_eq!(a.counts(0), 1);
+    }
+
+    #[test]
+    fn rejects_bad_inputs_without_learning() {
+        let mut a = art(0.5, SearchRule::Paper, 0.001);
+        assert!(matches!(a.train_one(&[f64::NAN]), Err(ArtmapError::NonFinite { index: 0, .. })));
+        assert!(matches!(a.train_one(&[1.5]), Err(ArtmapError::OutOfRange { index: 0, .. })));
+        assert!(matches!(a.train_one(&[-0.1]), Err(ArtmapError::OutOfRange { .. })));
+        assert!(matches!(a.train_one(&[0.1, 0.2]), Err(ArtmapError::DimensionMismatch { expected: 1, found: 2, .. })));
+        assert!(a.is_empty());
+        assert_eq!(a.choose(&[0.5]), Err(ArtmapError::Untrained));
+        assert!(matches!(
+            FuzzyArt::new(FuzzyArtParams::default().check().unwrap(), 0),
+            Err(ArtmapError::ZeroDimension { .. })
+        ));
+    }
+
+    /// A committed category with `T_j < T_u` but enough match: the paper's rule commits a new category, the
+    /// exhaustive rule lets the old one learn.
+    #[test]
+    fn paper_and_exhaustive_search_rules_differ_where_t_j_is_below_t_u() {
+        // alpha = 1: w = (0.1, 0.9), I = (0.5, 0.5): |I ∧ w| = 0.6, T = 0.6 / 2 = 0.3 < T_u = 1 / 3; match 0.6 >= 0.5.
+        let mut paper = art(0.5, SearchRule::Paper, 1.0);
+        let mut exh = art(0.5, SearchRule::Exhaustive, 1.0);
+        for a in [&mut paper, &mut exh] {
+            a.train_one(&[0.1]).unwrap();
+        }
+        let p = paper.train_one(&[0.5]).unwrap();
+        let e = exh.train_one(&[0.5]).unwrap();
+        assert!(p.newly_committed);
+        assert_eq!(paper.len(), 2);
+        assert!(!e.newly_committed);
+        assert_eq!(exh.len(), 1);
+        assert_eq!(exh.weights(0), &[0.1, 0.5]);
+        // With a small alpha T_j > T_u and the two rules agree.
+        let mut paper = art(0.5, SearchRule::Paper, 0.001);
+        paper.train_one(&[0.1]).unwrap();
+        assert!(!paper.train_one(&[0.5]).unwrap().newly_committed);
+    }
+
+    #[test]
+    fn ties_go_to_the_lowest_index() {
+        // Two identical point boxes can only arise with rho = 1 and identical inputs... which resonate with the
+        // first. Build symmetric boxes instead: 0.4 and 0.6 are equidistant from 0.5.
+        let mut a = art(1.0, SearchRule::Paper, 0.001);
+        a.train_one(&[0.4]).unwrap();
+        a.train_one(&[0.6]).unwrap();
+        assert_eq!(a.len(), 2);
+        let c = a.choose(&[0.5]).unwrap();
+        assert_eq!(c.category, 0);
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn kernel_paths_agree_bitwise() {
+        let params = FuzzyArtParams { alpha: 0.001, beta: 1.0, rho: 0.97, search: SearchRule::Paper }.check().unwrap();
+        let mut a = FuzzyArt::new(params, 3).unwrap();
+        let mut x = 0.123_f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.31).fract();
+            x
+        };
+        for _ in 0..300 {
+            let v = [next(), next(), next()];
+            a.train_one(&v).unwrap();
+        }
+        assert!(a.len() > 2 * kernel::LANES + 3, "need chunks and a tail: {}", a.len());
+        let n = a.len();
+        for _ in 0..50 {
+            let v = [next(), next(), next()];
+            assert_eq!(kernel::best(&a.cols, &a.denom, &v), kernel::best_baseline(&a.cols, &a.denom, &v));
+            let (mut s1, mut t1, mut s2, mut t2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            kernel::scores(&a.cols, &a.denom, &v, &mut s1, &mut t1);
+            kernel::scores_baseline(&a.cols, &a.denom, &v, &mut s2, &mut t2);
+            assert_eq!((&s1, &t1), (&s2, &t2));
+            // And against the textbook formula on the row-major weights.
+            let (j, t) = kernel::best(&a.cols, &a.denom, &v).unwrap();
+            let mut best = (0, f64::NEG_INFINITY);
+            for i in 0..n {
+                let w = a.weights(i);
+                let i_vec = [v[0], v[1], v[2], 1.0 - v[0], 1.0 - v[1], 1.0 - v[2]];
+                let meet = i_vec.iter().zip(w).fold(0.0, |s, (x, w)| s + x.min(*w));
+                let ti = meet / (0.001 + l1(w));
+                assert_eq!(ti, t1[i]);
+                if ti > best.1 {
+                    best = (i, ti);
+                }
+            }
+            assert_eq!((j, t), best);
+        }
+    }
+}

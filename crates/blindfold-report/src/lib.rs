@@ -1,4 +1,406 @@
 //! Reports for Blindfold runs: the paper's figures as SVG/PNG and a self-contained HTML page.
 //!
-//! (Under construction: this crate is being written.)
+//! [`render_report`] turns a [`CampaignRecord`] (what `blindfold campaign --json` writes) into a
+//! directory of figures and an `index.html` that shows them all and works offline:
+//!
+//! | file | figure |
+//! | --- | --- |
+//! | `pkb.svg`, `pkb.png` | the primitive knowledge base, one column of six scaled components per pattern (paper Fig. 7) |
+//! | `learned-patterns.svg/png` | the learned patterns grouped by motion (Fig. 12) |
+//! | `pattern-space.svg/png` | a PCA projection of the patterns: PKB prototypes big, learned patterns small (Fig. 13) |
+//! | `learning-curves.svg/png` | alignment motions, total motions and new patterns per insertion, learning on vs off |
+//! | `insertion-NN.svg/png` | each insertion: force and moment traces and the motions commanded (Figs. 10, 11) |
+//! | `index.html` | all of the above and Table 1, ours beside the paper's |
+//!
+//! Every PNG is [`FIGURE_SIZE`] pixels. Text is laid out with DejaVu Sans, embedded in the crate,
+//! so rendering does not depend on the machine's fonts; the SVGs keep text as text
+//! (`font-family="sans-serif"`). Colours differ in lightness as well as hue and lines also differ
+//! in markers, so the figures survive a greyscale printer.
+//!
+//! Each file is written atomically (a temporary file in the same directory, then a rename), so
+//! a reader never sees half a figure.
 #![deny(missing_docs)]
+
+mod curves;
+mod fsio;
+pub mod html;
+mod insertion;
+mod patterns;
+mod render;
+pub mod sample;
+mod space;
+mod style;
+pub mod table;
+
+pub use html::{FigureEntry, escape_html, index_html};
+pub use render::{FIGURE_SIZE, ImageFormat};
+pub use space::Projection;
+
+use blindfold_core::record::{CAMPAIGN_SCHEMA_VERSION, CampaignRecord, InsertionRecord, PatternRecord};
+use plotters::coord::Shift;
+use plotters::prelude::{DrawingArea, DrawingBackend};
+use std::path::{Path, PathBuf};
+
+/// What can go wrong reading a campaign or writing its report.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReportError {
+    /// The campaign file could not be read.
+    #[error("cannot read campaign file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The input is not JSON.
+    #[error("{origin}: not valid JSON: {source}")]
+    Json {
+        /// Where the text came from (a path, or `<input>`).
+        origin: String,
+        /// The parser's error (with line and column).
+        source: serde_json::Error,
+    },
+    /// The JSON has no `schema_version`: probably not a campaign record at all.
+    #[error(
+        "{origin}: not a campaign record: no `schema_version` (expected {expected}); \
+         write one with `blindfold campaign --json FILE`"
+    )]
+    MissingSchemaVersion {
+        /// Where the text came from.
+        origin: String,
+        /// The version this library reads.
+        expected: u32,
+    },
+    /// The record was written with a schema this library does not read.
+    #[error("{origin}: campaign record schema_version {found} is not supported (this blindfold reads {expected})")]
+    UnsupportedSchemaVersion {
+        /// Where the text came from.
+        origin: String,
+        /// The version found.
+        found: serde_json::Value,
+        /// The version this library reads.
+        expected: u32,
+    },
+    /// The JSON has the right version but not the shape of a campaign record.
+    #[error("{origin}: not a valid campaign record: {source}")]
+    Schema {
+        /// Where the text came from.
+        origin: String,
+        /// Which field is wrong.
+        source: serde_json::Error,
+    },
+    /// The output directory could not be created.
+    #[error("cannot create report directory {path}: {source}")]
+    CreateDir {
+        /// The directory.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A report file could not be written.
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Drawing a figure failed.
+    #[error("drawing {figure} failed: {message}")]
+    Draw {
+        /// The figure.
+        figure: String,
+        /// The backend's message.
+        message: String,
+    },
+    /// [`Figure::Insertion`] named an insertion the campaign does not have.
+    #[error("no insertion at position {position}: the campaign has {count}")]
+    NoSuchInsertion {
+        /// The position asked for (0-based, in record order).
+        position: usize,
+        /// How many insertions there are.
+        count: usize,
+    },
+}
+
+/// One figure of a report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Figure {
+    /// The primitive knowledge base (paper Fig. 7).
+    Pkb,
+    /// One insertion, by its position in [`CampaignRecord::insertions`] (0-based), as in the
+    /// paper's Figs. 10 and 11.
+    Insertion(usize),
+    /// The learned patterns grouped by motion (Fig. 12).
+    LearnedPatterns,
+    /// The 2-D projection of the pattern space (Fig. 13).
+    PatternSpace,
+    /// Alignment motions, total motions and new patterns per insertion.
+    LearningCurves,
+}
+
+impl Figure {
+    /// Every figure of a report of `record`, in page order (the insertions last).
+    pub fn all(record: &CampaignRecord) -> Vec<Figure> {
+        let mut v = vec![Figure::Pkb, Figure::LearnedPatterns, Figure::PatternSpace, Figure::LearningCurves];
+        v.extend((0..record.insertions.len()).map(Figure::Insertion));
+        v
+    }
+
+    /// File stem (without extension). Insertions are numbered by their index, zero-padded so
+    /// that the files sort in order.
+    pub fn file_stem(&self, record: &CampaignRecord) -> String {
+        match self {
+            Figure::Pkb => "pkb".into(),
+            Figure::LearnedPatterns => "learned-patterns".into(),
+            Figure::PatternSpace => "pattern-space".into(),
+            Figure::LearningCurves => "learning-curves".into(),
+            Figure::Insertion(pos) => {
+                let width = record.insertions.iter().map(|i| i.index).max().unwrap_or(0).to_string().len().max(2);
+                let index = record.insertions.get(*pos).map_or(*pos + 1, |i| i.index);
+                format!("insertion-{index:0width$}")
+            }
+        }
+    }
+
+    fn insertion<'a>(&self, record: &'a CampaignRecord) -> Result<Option<&'a InsertionRecord>, ReportError> {
+        match self {
+            Figure::Insertion(pos) => record
+                .insertions
+                .get(*pos)
+                .map(Some)
+                .ok_or(ReportError::NoSuchInsertion { position: *pos, count: record.insertions.len() }),
+            _ => Ok(None),
+        }
+    }
+
+    /// Heading of the figure on the page.
+    pub fn title(&self, record: &CampaignRecord) -> String {
+        match self {
+            Figure::Pkb => "Primitive knowledge base (cf. paper Fig. 7)".into(),
+            Figure::LearnedPatterns => "Learned patterns by motion (cf. Fig. 12)".into(),
+            Figure::PatternSpace => "Density of the pattern space (cf. Fig. 13)".into(),
+            Figure::LearningCurves => "Learning curves".into(),
+            Figure::Insertion(pos) => match record.insertions.get(*pos) {
+                Some(i) => insertion::insertion_title(i),
+                None => format!("Insertion at position {pos}"),
+            },
+        }
+    }
+
+    /// One or two sentences on what the figure shows.
+    pub fn caption(&self, record: &CampaignRecord) -> String {
+        match self {
+            Figure::Pkb => format!(
+                "The {} teaching patterns, one column each: its six scaled F/T components (fx, fy, fz, mx, my, mz) \
+                 rise from 0.5 when positive and fall when negative; the motion each pattern maps to is written on top.",
+                record.pkb.len()
+            ),
+            Figure::LearnedPatterns => format!(
+                "The {} patterns learned on-line, grouped by the motion they map to (count in brackets); the number \
+                 under each column is the insertion that learned it. Similar columns within a group show categories \
+                 that filled up.",
+                record.learned.len()
+            ),
+            Figure::PatternSpace => {
+                let p = space::campaign_projection(record);
+                format!(
+                    "The 6-D patterns projected on their first two principal components ({:.0}% and {:.0}% of the \
+                     variance): big black dots are the PKB prototypes, small markers the learned patterns, joined to \
+                     the prototype of their motion, so crowded regions show where knowledge accumulated.",
+                    p.explained[0] * 100.0,
+                    p.explained[1] * 100.0
+                )
+            }
+            Figure::LearningCurves => {
+                "Alignment motions, total motions (top) and new patterns (bottom) per insertion; \
+                 hollow markers and grey bands mark insertions run with learning off, grey crosses the paper's \
+                 Table 1 where the campaign replays it."
+                    .into()
+            }
+            Figure::Insertion(pos) => match record.insertions.get(*pos) {
+                Some(i) => format!(
+                    "{}. Top: forces (N) and moments (N m) read before each step. Bottom: the motion commanded at \
+                     each step (linear alignments above the axis, angular below, Z- on it); triangles and thin lines \
+                     mark learning events, a cross an error-zone stop.",
+                    capitalise(&insertion::outcome_text(&i.outcome))
+                ),
+                None => String::new(),
+            },
+        }
+    }
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
+}
+
+/// Draws `figure` of `record` on any plotters drawing area (the lower-level entry point; see
+/// [`render_figure`] for SVG or PNG bytes).
+pub fn draw_figure<DB: DrawingBackend>(
+    record: &CampaignRecord,
+    figure: Figure,
+    area: &DrawingArea<DB, Shift>,
+) -> Result<(), ReportError> {
+    style::register_fonts();
+    let ins = figure.insertion(record)?;
+    let drawn = match figure {
+        Figure::Pkb => draw_pkb(area, &record.pkb),
+        Figure::LearnedPatterns => draw_learned(area, &record.learned),
+        Figure::PatternSpace => space::draw_pattern_space(area, record),
+        Figure::LearningCurves => curves::draw_learning_curves(area, record),
+        Figure::Insertion(_) => match ins {
+            Some(i) => insertion::draw_insertion(area, i),
+            None => Ok(()),
+        },
+    };
+    drawn.map_err(|message| ReportError::Draw { figure: figure.file_stem(record), message })
+}
+
+fn draw_pkb<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, pkb: &[PatternRecord]) -> Result<(), String> {
+    patterns::draw_pattern_columns(
+        area,
+        &format!("Primitive knowledge base: {} patterns", pkb.len()),
+        "PKB pattern (the motion it maps to on top)",
+        &patterns::pkb_groups(pkb),
+        "the PKB is empty",
+    )
+}
+
+fn draw_learned<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, learned: &[PatternRecord]) -> Result<(), String> {
+    patterns::draw_pattern_columns(
+        area,
+        &format!("Learned patterns: {} in the campaign, grouped by motion", learned.len()),
+        "learned pattern (number: the insertion that learned it)",
+        &patterns::learned_groups(learned),
+        "no patterns were learned in this campaign",
+    )
+}
+
+/// Renders one figure as SVG text or PNG bytes ([`FIGURE_SIZE`]).
+pub fn render_figure(record: &CampaignRecord, figure: Figure, format: ImageFormat) -> Result<Vec<u8>, ReportError> {
+    let draw_err = |message: String| ReportError::Draw { figure: figure.file_stem(record), message };
+    // Errors from `draw_figure` are carried out of the closure as they are, backend errors
+    // (which have no figure name) are wrapped afterwards.
+    let mut inner: Option<ReportError> = None;
+    let result = match format {
+        ImageFormat::Svg => render::render_svg(|a| draw_figure(record, figure, a).map_err(|e| keep(&mut inner, e)))
+            .map(String::into_bytes),
+        ImageFormat::Png => render::render_png(|a| draw_figure(record, figure, a).map_err(|e| keep(&mut inner, e))),
+    };
+    result.map_err(|m| inner.take().unwrap_or_else(|| draw_err(m)))
+}
+
+fn keep(slot: &mut Option<ReportError>, e: ReportError) -> String {
+    let m = e.to_string();
+    *slot = Some(e);
+    m
+}
+
+/// The PKB figure (paper Fig. 7) of `pkb` as SVG or PNG.
+pub fn pkb_figure(pkb: &[PatternRecord], format: ImageFormat) -> Result<Vec<u8>, ReportError> {
+    let record = CampaignRecord {
+        schema_version: CAMPAIGN_SCHEMA_VERSION,
+        protocol: String::new(),
+        seed: 0,
+        pkb: pkb.to_vec(),
+        learned: Vec::new(),
+        insertions: Vec::new(),
+    };
+    render_figure(&record, Figure::Pkb, format)
+}
+
+/// The figure of one insertion (paper Figs. 10 and 11) as SVG or PNG.
+pub fn insertion_figure(insertion: &InsertionRecord, format: ImageFormat) -> Result<Vec<u8>, ReportError> {
+    let record = CampaignRecord {
+        schema_version: CAMPAIGN_SCHEMA_VERSION,
+        protocol: String::new(),
+        seed: 0,
+        pkb: Vec::new(),
+        learned: Vec::new(),
+        insertions: vec![insertion.clone()],
+    };
+    render_figure(&record, Figure::Insertion(0), format)
+}
+
+/// What [`render_report`] wrote.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReportSummary {
+    /// The report directory.
+    pub out_dir: PathBuf,
+    /// The page, `out_dir/index.html`.
+    pub index: PathBuf,
+    /// Every file written (figures and the page), in the order written.
+    pub files: Vec<PathBuf>,
+    /// The figures as the page lists them.
+    pub figures: Vec<FigureEntry>,
+}
+
+/// Renders every figure of `record` as SVG and PNG into `out_dir` (created if needed) and writes
+/// `index.html` showing them with Table 1. Existing files of the same names are replaced.
+pub fn render_report(record: &CampaignRecord, out_dir: &Path) -> Result<ReportSummary, ReportError> {
+    std::fs::create_dir_all(out_dir)
+        .map_err(|source| ReportError::CreateDir { path: out_dir.to_path_buf(), source })?;
+    let mut files = Vec::new();
+    let mut entries = Vec::new();
+    for figure in Figure::all(record) {
+        let stem = figure.file_stem(record);
+        let mut names = Vec::new();
+        for format in [ImageFormat::Svg, ImageFormat::Png] {
+            let bytes = render_figure(record, figure, format)?;
+            let name = format!("{stem}.{}", format.extension());
+            let path = out_dir.join(&name);
+            fsio::write_atomic(&path, &bytes)?;
+            files.push(path);
+            names.push(name);
+        }
+        let png = names.pop().unwrap_or_default();
+        let svg = names.pop().unwrap_or_default();
+        entries.push(FigureEntry {
+            anchor: stem,
+            title: figure.title(record),
+            caption: figure.caption(record),
+            svg,
+            png,
+        });
+    }
+    let index = out_dir.join("index.html");
+    fsio::write_atomic(&index, index_html(record, &entries).as_bytes())?;
+    files.push(index.clone());
+    Ok(ReportSummary { out_dir: out_dir.to_path_buf(), index, files, figures: entries })
+}
+
+/// Parses a campaign record from JSON text. `origin` names the text in errors (a path).
+///
+/// The `schema_version` is checked before the shape, so a record from a newer or older
+/// `blindfold` is reported as such rather than as a confusing missing field.
+pub fn parse_campaign(json: &str, origin: &str) -> Result<CampaignRecord, ReportError> {
+    let value: serde_json::Value =
+        serde_json::from_str(json).map_err(|source| ReportError::Json { origin: origin.to_string(), source })?;
+    match value.get("schema_version") {
+        None => {
+            return Err(ReportError::MissingSchemaVersion {
+                origin: origin.to_string(),
+                expected: CAMPAIGN_SCHEMA_VERSION,
+            });
+        }
+        Some(v) if v.as_u64() != Some(u64::from(CAMPAIGN_SCHEMA_VERSION)) => {
+            return Err(ReportError::UnsupportedSchemaVersion {
+                origin: origin.to_string(),
+                found: v.clone(),
+                expected: CAMPAIGN_SCHEMA_VERSION,
+            });
+        }
+        Some(_) => {}
+    }
+    serde_json::from_value(value).map_err(|source| ReportError::Schema { origin: origin.to_string(), source })
+}
+
+/// Reads and parses a campaign record file (see [`parse_campaign`]).
+pub fn load_campaign(path: &Path) -> Result<CampaignRecord, ReportError> {
+    let text =
+        std::fs::read_to_string(path).map_err(|source| ReportError::Read { path: path.to_path_buf(), source })?;
+    parse_campaign(&text, &path.display().to_string())
+}

@@ -1,0 +1,149 @@
+//! Pattern columns (the paper's Figs. 7 and 12): one column per pattern, six bars per column
+//! rising from 0.5 (zero) for positive components and falling for negative ones.
+
+use crate::style::{COMPONENT_COLOURS, GUIDE, INK, LegendMark, de, draw_legend_row, text};
+use blindfold_core::motion::PrimitiveMotion;
+use blindfold_core::record::{PatternRecord, Provenance};
+use blindfold_core::wrench::COMPONENT_NAMES;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// A group of columns sharing a label at the top (a motion).
+#[derive(Debug, Clone)]
+pub(crate) struct ColumnGroup {
+    /// Label over the group.
+    pub label: String,
+    /// The patterns and the caption under each.
+    pub columns: Vec<([f64; 6], String)>,
+}
+
+/// The PKB as groups: one column per pattern, labelled with its motion, captioned 1..n.
+pub(crate) fn pkb_groups(pkb: &[PatternRecord]) -> Vec<ColumnGroup> {
+    pkb.iter()
+        .enumerate()
+        .map(|(i, p)| ColumnGroup {
+            label: p.motion.name().to_string(),
+            columns: vec![(p.pattern, format!("{}", i + 1))],
+        })
+        .collect()
+}
+
+/// Learned patterns grouped by motion (PKB order), each group in learning order, each column
+/// captioned with the insertion that learned it.
+pub(crate) fn learned_groups(learned: &[PatternRecord]) -> Vec<ColumnGroup> {
+    PrimitiveMotion::ALL
+        .iter()
+        .filter_map(|m| {
+            let columns: Vec<([f64; 6], String)> = learned
+                .iter()
+                .filter(|p| p.motion == *m)
+                .map(|p| {
+                    let caption = match &p.provenance {
+                        Provenance::Learned { insertion, .. } => format!("{insertion}"),
+                        Provenance::Pkb => "PKB".to_string(),
+                    };
+                    (p.pattern, caption)
+                })
+                .collect();
+            (!columns.is_empty()).then(|| ColumnGroup { label: format!("{} ({})", m.name(), columns.len()), columns })
+        })
+        .collect()
+}
+
+/// Draws pattern columns with a title, a legend of the six components and axis labels.
+pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_desc: &str,
+    groups: &[ColumnGroup],
+    empty_note: &str,
+) -> Result<(), String> {
+    let area = root.titled(title, text(22.0)).map_err(de)?;
+    let (legend, body) = area.split_vertically(34);
+    let entries: Vec<(LegendMark, String)> =
+        COMPONENT_NAMES.iter().zip(COMPONENT_COLOURS).map(|(n, c)| (LegendMark::Swatch(c), n.to_string())).collect();
+    draw_legend_row(&legend, &entries, 90, 14)?;
+
+    const GAP: f64 = 0.6;
+    let mut starts = Vec::new();
+    let mut x = 0.0;
+    for g in groups {
+        let first = x;
+        for _ in &g.columns {
+            x += 1.0;
+        }
+        starts.push((first, x));
+        x += GAP;
+    }
+    let x_max = (x - GAP).max(1.0);
+    let n_columns: usize = groups.iter().map(|g| g.columns.len()).sum();
+
+    let mut chart = ChartBuilder::on(&body)
+        .margin(10)
+        .margin_right(24)
+        .x_label_area_size(34)
+        .y_label_area_size(70)
+        .build_cartesian_2d(-0.3..x_max + 0.3, -0.08..1.14)
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .y_labels(11)
+        .y_label_formatter(&|v| if (-1e-9..=1.0 + 1e-9).contains(v) { format!("{v:.1}") } else { String::new() })
+        .y_desc("scaled component (0 = -15 lbf, 0.5 = zero, 1 = +15 lbf)")
+        .x_desc(x_desc)
+        .label_style(text(13.0))
+        .axis_desc_style(text(15.0))
+        .light_line_style(RGBColor(0xee, 0xee, 0xee))
+        .bold_line_style(RGBColor(0xdd, 0xdd, 0xdd))
+        .draw()
+        .map_err(de)?;
+
+    if n_columns == 0 {
+        chart
+            .draw_series(std::iter::once(Text::new(
+                empty_note.to_string(),
+                (x_max / 2.0, 0.6),
+                text(18.0).pos(Pos::new(HPos::Center, VPos::Center)),
+            )))
+            .map_err(de)?;
+    }
+    // The zero line.
+    chart.draw_series(LineSeries::new([(-0.3, 0.5), (x_max + 0.3, 0.5)], INK.stroke_width(1))).map_err(de)?;
+
+    const PAD: f64 = 0.1;
+    const BAR: f64 = (1.0 - 2.0 * PAD) / 6.0;
+    for (k, colour) in COMPONENT_COLOURS.iter().enumerate() {
+        let bars = groups.iter().zip(&starts).flat_map(|(g, (first, _))| {
+            g.columns.iter().enumerate().map(move |(j, (pattern, _))| {
+                let x0 = first + j as f64 + PAD + k as f64 * BAR;
+                let v = if pattern[k].is_finite() { pattern[k].clamp(0.0, 1.0) } else { 0.5 };
+                let (top, bottom) = if v >= 0.5 { (v, 0.5) } else { (0.5, v) };
+                Rectangle::new([(x0, top), (x0 + BAR * 0.85, bottom)], colour.filled())
+            })
+        });
+        chart.draw_series(bars).map_err(de)?;
+    }
+
+    let caption_size = (700.0 / n_columns.max(1) as f64).clamp(9.0, 14.0);
+    let caption_style = text(caption_size).pos(Pos::new(HPos::Center, VPos::Center));
+    let label_size = if groups.len() > 14 { 11.0 } else { 15.0 };
+    let label_style = text(label_size).pos(Pos::new(HPos::Center, VPos::Center));
+    for (g, (first, end)) in groups.iter().zip(&starts) {
+        chart
+            .draw_series(std::iter::once(Text::new(g.label.clone(), ((first + end) / 2.0, 1.075), label_style.clone())))
+            .map_err(de)?;
+        chart
+            .draw_series(g.columns.iter().enumerate().map(|(j, (_, caption))| {
+                Text::new(caption.clone(), (first + j as f64 + 0.5, -0.04), caption_style.clone())
+            }))
+            .map_err(de)?;
+        if *end < x_max {
+            let sep = end + GAP / 2.0;
+            chart.draw_series(LineSeries::new([(sep, -0.08), (sep, 1.14)], GUIDE.stroke_width(1))).map_err(de)?;
+        }
+    }
+    Ok(())
+}

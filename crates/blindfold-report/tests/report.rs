@@ -1,0 +1,305 @@
+//! End-to-end tests of the report: files, their content, the page's links, errors.
+
+use blindfold_core::motion::PrimitiveMotion;
+use blindfold_core::record::CampaignRecord;
+use blindfold_report::sample::{sample_campaign, sample_table1_campaign};
+use blindfold_report::{FIGURE_SIZE, Figure, ImageFormat, ReportError, parse_campaign, render_figure, render_report};
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// The colours of the six component traces, as plotters writes them in SVG.
+const TRACE_COLOURS: [&str; 6] = ["#0A1A40", "#D03A20", "#F0A020", "#7B2A8F", "#3A9F8A", "#B8E0F0"];
+
+fn svg_doc(bytes: &[u8]) -> String {
+    let text = String::from_utf8(bytes.to_vec()).expect("SVG is UTF-8");
+    roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("SVG does not parse: {e}"));
+    text
+}
+
+fn texts(svg: &str) -> Vec<String> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants().filter(|n| n.has_tag_name("text")).map(|n| n.text().unwrap_or("").trim().to_string()).collect()
+}
+
+fn elements<'a>(doc: &'a roxmltree::Document<'a>, tag: &str) -> Vec<roxmltree::Node<'a, 'a>> {
+    doc.descendants().filter(|n| n.has_tag_name(tag)).collect()
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    (info.width, info.height)
+}
+
+/// Every `src="..."` and `href="..."` value of an HTML page.
+fn references(html: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for attr in ["src=\"", "href=\""] {
+        let mut rest = html;
+        while let Some(i) = rest.find(attr) {
+            rest = &rest[i + attr.len()..];
+            let end = rest.find('"').expect("closed attribute");
+            out.push(rest[..end].to_string());
+            rest = &rest[end..];
+        }
+    }
+    out
+}
+
+#[test]
+fn a_small_campaign_produces_every_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("nested/report");
+    let record = sample_campaign();
+    let summary = render_report(&record, &out).unwrap();
+    let names: BTreeSet<String> =
+        summary.files.iter().map(|p| p.file_name().unwrap().to_string_lossy().into_owned()).collect();
+    let mut expected = BTreeSet::from(["index.html".to_string()]);
+    for stem in
+        ["pkb", "learned-patterns", "pattern-space", "learning-curves", "insertion-01", "insertion-02", "insertion-03"]
+    {
+        expected.insert(format!("{stem}.svg"));
+        expected.insert(format!("{stem}.png"));
+    }
+    assert_eq!(names, expected);
+    for f in &summary.files {
+        assert!(f.is_file() && std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
+    }
+    // No temporary files are left behind.
+    let listed: BTreeSet<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(listed, expected);
+    assert_eq!(summary.index, out.join("index.html"));
+}
+
+#[test]
+fn every_svg_parses_and_every_png_has_the_stated_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = render_report(&sample_campaign(), dir.path()).unwrap();
+    let mut svgs = 0;
+    let mut pngs = 0;
+    for f in &summary.files {
+        match f.extension().and_then(|e| e.to_str()) {
+            Some("svg") => {
+                let text = svg_doc(&std::fs::read(f).unwrap());
+                let doc = roxmltree::Document::parse(&text).unwrap();
+                let root = doc.root_element();
+                assert_eq!(root.attribute("width"), Some(FIGURE_SIZE.0.to_string().as_str()));
+                assert_eq!(root.attribute("height"), Some(FIGURE_SIZE.1.to_string().as_str()));
+                svgs += 1;
+            }
+            Some("png") => {
+                assert_eq!(png_size(f), FIGURE_SIZE, "{}", f.display());
+                pngs += 1;
+            }
+            _ => {}
+        }
+    }
+    assert_eq!((svgs, pngs), (7, 7));
+    assert_eq!(FIGURE_SIZE, (1000, 700));
+}
+
+#[test]
+fn pkb_figure_labels_all_twelve_motions() {
+    let record = sample_campaign();
+    let svg = svg_doc(&render_figure(&record, Figure::Pkb, ImageFormat::Svg).unwrap());
+    let labels = texts(&svg);
+    for m in PrimitiveMotion::ALL {
+        assert!(labels.iter().any(|t| t == m.name()), "no label {m} in {labels:?}");
+    }
+    for c in ["fx", "fy", "fz", "mx", "my", "mz"] {
+        assert!(labels.iter().any(|t| t == c), "no legend {c}");
+    }
+    assert!(labels.iter().any(|t| t.contains("Primitive knowledge base")), "title");
+    assert!(labels.iter().any(|t| t.contains("scaled component")), "y axis label");
+    // Each sample pattern has one non-zero component: 12 bars are taller than a hairline.
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let tall_bars = elements(&doc, "rect")
+        .iter()
+        .filter(|r| TRACE_COLOURS.iter().any(|c| r.attribute("fill") == Some(*c)))
+        .filter(|r| r.attribute("height").and_then(|h| h.parse::<f64>().ok()).is_some_and(|h| h > 2.0))
+        .count();
+    // ... plus the six legend swatches.
+    assert_eq!(tall_bars, 12 + 6);
+}
+
+#[test]
+fn insertion_figures_have_six_traces_and_mark_learning_and_error_stops() {
+    let record = sample_campaign();
+    let svg_of = |pos| svg_doc(&render_figure(&record, Figure::Insertion(pos), ImageFormat::Svg).unwrap());
+    for pos in 0..3 {
+        let svg = svg_of(pos);
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let polylines = elements(&doc, "polyline");
+        let n_points = record.insertions[pos].trace.len();
+        for c in TRACE_COLOURS {
+            let trace = polylines
+                .iter()
+                .filter(|p| p.attribute("stroke") == Some(c))
+                .find(|p| p.attribute("points").is_some_and(|pts| pts.split_whitespace().count() >= n_points));
+            assert!(trace.is_some(), "insertion {pos}: no trace polyline in {c}");
+        }
+        let labels = texts(&svg);
+        for axis in ["force (N)", "moment (N m)", "motion step", "motion commanded"] {
+            assert!(labels.iter().any(|t| t == axis), "insertion {pos}: no axis label {axis}");
+        }
+    }
+    // Learning events: a triangle per learned step, beside the one in the legend.
+    let learned_markers = |svg: &str| {
+        let doc = roxmltree::Document::parse(svg).unwrap();
+        elements(&doc, "polygon").iter().filter(|p| p.attribute("fill") == Some("#1B7A3A")).count()
+    };
+    assert_eq!(learned_markers(&svg_of(0)), 1 + 2);
+    assert_eq!(learned_markers(&svg_of(1)), 1);
+    // The error-zone stop is annotated on insertion 3 only.
+    assert!(texts(&svg_of(2)).iter().any(|t| t == "stopped: error zone"));
+    assert!(!texts(&svg_of(0)).iter().any(|t| t == "stopped: error zone"));
+}
+
+#[test]
+fn knowledge_figures_show_the_learned_patterns() {
+    let record = sample_campaign();
+    assert_eq!(record.learned.len(), 3);
+    let svg = svg_doc(&render_figure(&record, Figure::LearnedPatterns, ImageFormat::Svg).unwrap());
+    let labels = texts(&svg);
+    assert!(labels.iter().any(|t| t == "X+ (2)") && labels.iter().any(|t| t == "Y+ (1)"), "{labels:?}");
+    let svg = svg_doc(&render_figure(&record, Figure::PatternSpace, ImageFormat::Svg).unwrap());
+    let labels = texts(&svg);
+    assert!(labels.iter().any(|t| t.starts_with("PC1 (")) && labels.iter().any(|t| t.starts_with("PC2 (")));
+    assert!(labels.iter().any(|t| t == "learned X+ (2)"));
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    // 12 big PKB markers (radius 8) plus the one in the legend (radius 7).
+    let big = elements(&doc, "circle").iter().filter(|c| c.attribute("r") == Some("8")).count();
+    assert_eq!(big, 12);
+    let svg = svg_doc(&render_figure(&record, Figure::LearningCurves, ImageFormat::Svg).unwrap());
+    let labels = texts(&svg);
+    for l in ["alignment motions", "total motions", "new patterns", "paper (Table 1)", "insertion"] {
+        assert!(labels.iter().any(|t| t == l), "no {l} in {labels:?}");
+    }
+}
+
+#[test]
+fn an_empty_campaign_still_renders() {
+    let mut record = sample_campaign();
+    record.learned.clear();
+    record.insertions.clear();
+    record.protocol = "custom".into();
+    let dir = tempfile::tempdir().unwrap();
+    let summary = render_report(&record, dir.path()).unwrap();
+    assert_eq!(summary.files.len(), 4 * 2 + 1);
+    let svg = svg_doc(&render_figure(&record, Figure::LearnedPatterns, ImageFormat::Svg).unwrap());
+    assert!(texts(&svg).iter().any(|t| t.contains("no patterns were learned")));
+    assert!(matches!(
+        render_figure(&record, Figure::Insertion(0), ImageFormat::Png),
+        Err(ReportError::NoSuchInsertion { position: 0, count: 0 })
+    ));
+}
+
+#[test]
+fn the_page_references_only_files_that_exist() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = render_report(&sample_campaign(), dir.path()).unwrap();
+    let html = std::fs::read_to_string(&summary.index).unwrap();
+    let refs = references(&html);
+    let mut files = 0;
+    for r in &refs {
+        if let Some(anchor) = r.strip_prefix('#') {
+            assert!(html.contains(&format!("id=\"{anchor}\"")), "dangling anchor {r}");
+            continue;
+        }
+        assert!(!r.contains("://") && !r.starts_with('/'), "external or absolute reference {r}");
+        assert!(dir.path().join(r).is_file(), "missing {r}");
+        files += 1;
+    }
+    // Every figure is shown (img src) and linked as SVG and PNG.
+    assert_eq!(files, 7 * 3);
+    assert!(!html.contains("<script") && !html.contains("<link"), "self-contained page");
+    // Table 1: ours beside the paper's, matched by index (paper row 1 has 58 total motions).
+    assert!(html.contains("<th>ours</th><th>paper</th>"));
+    assert!(html.contains("<td class=\"paper\">58</td>"));
+    assert!(html.contains("X+, X-, Y-"), "paper comment of row 1");
+}
+
+#[test]
+fn other_protocols_show_ours_only() {
+    let mut record = sample_campaign();
+    record.protocol = "sweep".into();
+    let dir = tempfile::tempdir().unwrap();
+    let summary = render_report(&record, dir.path()).unwrap();
+    let html = std::fs::read_to_string(&summary.index).unwrap();
+    assert!(!html.contains("class=\"paper\""));
+    assert!(!html.contains("<th>paper</th>"));
+}
+
+#[test]
+fn text_from_the_record_is_escaped() {
+    let mut record = sample_campaign();
+    record.protocol = "<script>alert('x')</script> & \"more\"".into();
+    if let Some(i) = record.insertions.last_mut() {
+        i.outcome = blindfold_core::record::Outcome::CellFault("<b>link</b> lost & found".into());
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let summary = render_report(&record, dir.path()).unwrap();
+    let html = std::fs::read_to_string(&summary.index).unwrap();
+    assert!(!html.contains("<script>") && !html.contains("<b>link"));
+    assert!(html.contains("&lt;script&gt;alert(&#39;x&#39;)&lt;/script&gt; &amp; &quot;more&quot;"));
+    assert!(html.contains("&lt;b&gt;link&lt;/b&gt; lost &amp; found"));
+    // The SVGs stay well-formed with such text in them too.
+    for f in summary.files.iter().filter(|f| f.extension().is_some_and(|e| e == "svg")) {
+        svg_doc(&std::fs::read(f).unwrap());
+    }
+}
+
+#[test]
+fn an_unwritable_directory_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let err = render_report(&sample_campaign(), &file.join("report")).unwrap_err();
+    assert!(matches!(err, ReportError::CreateDir { .. }), "{err:?}");
+    assert!(err.to_string().contains("cannot create report directory"), "{err}");
+    // The out path exists but is a file.
+    let err = render_report(&sample_campaign(), &file).unwrap_err();
+    assert!(matches!(err, ReportError::CreateDir { .. } | ReportError::Write { .. }), "{err:?}");
+}
+
+#[test]
+fn campaign_json_round_trips_and_bad_json_is_rejected() {
+    let record = sample_campaign();
+    let json = serde_json::to_string_pretty(&record).unwrap();
+    let back: CampaignRecord = parse_campaign(&json, "run.json").unwrap();
+    // (Compared with serde_json's own reading: its default float parser is not exact to the bit.)
+    assert_eq!(back, serde_json::from_str::<CampaignRecord>(&json).unwrap());
+    assert_eq!(back.insertions.len(), record.insertions.len());
+
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["schema_version"] = serde_json::json!(2);
+    let err = parse_campaign(&v.to_string(), "run.json").unwrap_err();
+    assert!(matches!(err, ReportError::UnsupportedSchemaVersion { .. }), "{err:?}");
+    assert!(err.to_string().contains("run.json: campaign record schema_version 2 is not supported"), "{err}");
+
+    v.as_object_mut().unwrap().remove("schema_version");
+    assert!(matches!(parse_campaign(&v.to_string(), "x"), Err(ReportError::MissingSchemaVersion { .. })));
+
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    v["insertions"] = serde_json::json!("none");
+    assert!(matches!(parse_campaign(&v.to_string(), "x"), Err(ReportError::Schema { .. })));
+    assert!(matches!(parse_campaign("[1, 2", "x"), Err(ReportError::Json { .. })));
+    assert!(matches!(parse_campaign("[1, 2]", "x"), Err(ReportError::MissingSchemaVersion { .. })));
+}
+
+#[test]
+fn a_full_campaign_renders_quickly() {
+    let record = sample_table1_campaign();
+    assert_eq!(record.insertions.len(), 22);
+    let dir = tempfile::tempdir().unwrap();
+    let t = std::time::Instant::now();
+    let summary = render_report(&record, dir.path()).unwrap();
+    let took = t.elapsed();
+    assert_eq!(summary.files.len(), (4 + 22) * 2 + 1);
+    // About 0.3 s on one core in release; generous for a loaded CI machine.
+    assert!(took.as_secs_f64() < 30.0, "{took:?}");
+    eprintln!("22-insertion report: {took:?}");
+}

@@ -1,4 +1,51 @@
-//! Quasi-static peg-in-hole simulator with a wrist force/torque sensor: the embedded default cell of Blindfold.
+//! Quasi-static peg-in-hole simulator with a wrist force/torque sensor: the embedded default cell
+//! of Blindfold.
 //!
-//! (Under construction: this crate is being written.)
+//! # Design
+//! The controller only ever sees a six-axis wrench and only ever commands small Cartesian
+//! motions, so the simulator's one job is to make that wrench physically honest
+//! (`/work/shared/notes/contact-model.md`):
+//! - **Exact geometry.** The hole is an analytic signed distance field: a convex 2-D cross-section
+//!   ([`shape::Shape2d`]: circle, square, radiused-square, any rounded convex polygon) widened
+//!   linearly by the chamfer, in a slab ([`hole`]). Exact at micrometres, so the 0.05 mm radial
+//!   gap is resolved; no meshes.
+//! - **Sampled penalty contact with friction memory.** Points on the peg's rim, bottom face and
+//!   side, and on the hole's two convex edges, push with `k * depth` along the exact normal;
+//!   Coulomb friction is an elastic-plastic spring per sample that remembers where it stuck
+//!   ([`contact`]).
+//! - **Quasi-static equilibrium of a compliantly held peg.** A 6x6 stiffness (gripper, sensor,
+//!   arm) joins the commanded and the actual pose; every motion is followed in sub-steps, each
+//!   solved by damped Newton ([`equilibrium`]). Tilting, sliding down the chamfer, one- and
+//!   two-point contact, jamming and wedging are not rules: they come out of the contacts.
+//! - **A sensor like a real one.** The wrench at the sensor origin, the weights, a tare, seeded
+//!   noise and zero offsets, and saturation reported as [`CellError::Saturated`](blindfold_core::CellError),
+//!   never a clipped value.
+//! - **Ground truth stays inside.** The true hole pose and contact state are reachable only through
+//!   [`Workcell::ground_truth`](blindfold_core::Workcell::ground_truth) and the evaluation methods
+//!   of [`SimCell`], which a controller generic over `Robot + ForceSensor` cannot call.
+//!
+//! The defaults and their reasons are in [`config`].
+//!
+//! ```
+//! use blindfold_core::{Geometry, TrialSetup, Workcell};
+//! use blindfold_sim::{SimCell, SimConfig};
+//! let mut cell = SimCell::new(SimConfig::default())?;
+//! cell.begin_trial(&TrialSetup { geometry: Geometry::Square, dx_m: -2.5e-3, dy_m: -2.5e-3, drz_rad: 0.0, seed: 7 })?;
+//! assert_eq!(cell.ground_truth().unwrap().depth_m, 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![deny(missing_docs)]
+
+mod cell;
+pub mod config;
+pub mod contact;
+pub mod equilibrium;
+pub mod hole;
+pub mod peg;
+pub mod shape;
+
+pub use cell::{ContactSummary, Pose, ProbeResult, SimCell, SimError, SolverStats};
+pub use config::{
+    ContactConfig, HolderConfig, InvalidConfig, PartsConfig, RobotConfig, SamplingConfig, SensorConfig, SimConfig,
+    SolverConfig,
+};

@@ -1,0 +1,362 @@
+//! Penalty contact with Coulomb friction and stick/slip memory.
+//!
+//! Two kinds of sample find the contacts:
+//! - points on the peg's surface (rim, bottom face, side wall) tested against the block's exact
+//!   distance field ([`crate::hole`]): the peg's rim on the chamfer or wall, its face on the top;
+//! - points on the centre line of the hole's rounded chamfer/wall edge, a tube of the edge radius,
+//!   tested against the peg's exact distance field: the edge pressing on the peg's side, the
+//!   second point of Whitney's two-point contact, is found exactly instead of falling between two
+//!   rings of peg samples. (Near the peg's rim both kinds of sample see the same edge-on-rim
+//!   contact, which then is about twice as stiff; forces stay continuous.)
+//!
+//! A penetrating sample pushes with `k * depth` along the outward normal. Friction is an elastic
+//! spring to an anchor (the material point the sample stuck to), capped at `mu * N` by a return
+//! mapping: inside the cone the sample sticks, on the cone it slides and the anchor is dragged
+//! along. Anchors persist from one converged sub-step to the next; that memory is what makes
+//! friction path-dependent, as it is for real parts. A new contact anchors where the sample was at
+//! the previous converged pose, so friction resists the motion made since then, and only that.
+//!
+//! Within one solve the cap `mu * N` uses a stored normal force per sample (the solver iterates
+//! the cap to the converged `N`, see [`crate::equilibrium`]). With the cap fixed, every force here
+//! is the gradient of an energy (`k d^2 / 2` for the normal spring, a Huber function of the
+//! tangential stretch for friction), so each equilibrium is an energy minimum that a line search
+//! on the energy reaches robustly.
+
+use crate::hole::{Feature, Hole};
+use crate::peg::Peg;
+use crate::shape::boundary_loop;
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3};
+
+/// Pose of the peg (tip position, orientation) in the hole frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BodyPose {
+    pub t: Vector3<f64>,
+    pub q: UnitQuaternion<f64>,
+}
+
+impl BodyPose {
+    pub fn rotation(&self) -> Matrix3<f64> {
+        *self.q.to_rotation_matrix().matrix()
+    }
+}
+
+/// Which part of the block a contact touches (an edge counts as the face it bounds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Class {
+    TopFace,
+    Chamfer,
+    Wall,
+    Bottom,
+}
+
+impl From<Feature> for Class {
+    fn from(f: Feature) -> Self {
+        match f {
+            Feature::TopFace => Class::TopFace,
+            Feature::Chamfer => Class::Chamfer,
+            Feature::Wall => Class::Wall,
+            Feature::Bottom => Class::Bottom,
+        }
+    }
+}
+
+/// One active contact at a pose.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sample {
+    /// Application point, hole frame.
+    pub point: Vector3<f64>,
+    /// Unit normal of the load on the peg.
+    pub normal: Vector3<f64>,
+    /// Normal force, N.
+    pub f_n: f64,
+    /// Tangential (friction) force on the peg, N.
+    pub f_t: Vector3<f64>,
+    /// Inside the friction cone.
+    pub stick: bool,
+    /// Magnitude of the elastic trial friction force, N (above the cap when sliding).
+    pub trial_n: f64,
+    /// Friction cap used, N.
+    pub cap_n: f64,
+    /// Energy stored in the sample (normal spring plus friction), J.
+    pub energy_j: f64,
+    pub class: Class,
+    /// Edge sample (true) or peg sample (false), and its index.
+    pub edge: bool,
+    pub index: usize,
+}
+
+impl Sample {
+    pub fn force(&self) -> Vector3<f64> {
+        self.normal * self.f_n + self.f_t
+    }
+}
+
+/// Friction anchors, one per sample: peg samples anchor to a point fixed in the hole frame, edge
+/// samples to a point fixed in the peg frame.
+#[derive(Debug, Clone)]
+pub(crate) struct Memory {
+    pub peg: Vec<Option<Vector3<f64>>>,
+    pub edge: Vec<Option<Vector3<f64>>>,
+    /// Friction cap per sample, N.
+    pub peg_cap: Vec<f64>,
+    pub edge_cap: Vec<f64>,
+}
+
+impl Memory {
+    pub fn clear(&mut self) {
+        self.peg.iter_mut().for_each(|a| *a = None);
+        self.edge.iter_mut().for_each(|a| *a = None);
+        self.peg_cap.iter_mut().for_each(|c| *c = 0.0);
+        self.edge_cap.iter_mut().for_each(|c| *c = 0.0);
+    }
+
+    /// Sets the friction caps to `mu * N` of the contacts at a pose; returns the largest change.
+    pub fn update_caps(&mut self, model: &ContactModel, pose: &BodyPose, prev: &BodyPose) -> f64 {
+        let mut updates: Vec<(bool, usize, f64)> = Vec::new();
+        let mut change: f64 = 0.0;
+        model.for_each(pose, prev, self, |s| {
+            let cap = model.mu * s.f_n;
+            change = change.max((cap - s.cap_n).abs());
+            updates.push((s.edge, s.index, cap));
+        });
+        for (edge, i, cap) in updates {
+            if edge {
+                self.edge_cap[i] = cap;
+            } else {
+                self.peg_cap[i] = cap;
+            }
+        }
+        change
+    }
+}
+
+/// Contact wrench about the peg tip and its tangent stiffness.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Evaluation {
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    /// d(-wrench)/d(twist), twist = (dt, dphi) about the tip.
+    pub stiffness: Matrix6<f64>,
+    pub energy_j: f64,
+    pub active: usize,
+}
+
+/// The geometry and contact law of one peg/hole pair.
+#[derive(Debug)]
+pub(crate) struct ContactModel {
+    pub hole: Hole,
+    pub peg: Peg,
+    edges: Vec<Vector3<f64>>,
+    edge_class: Vec<Class>,
+    k: f64,
+    kt: f64,
+    mu: f64,
+    bound_r: f64,
+}
+
+#[inline]
+pub(crate) fn skew(r: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
+}
+
+/// Adds `G^T K G` for a point stiffness `kp` at lever `r`, `G = [I, -[r]x]`.
+#[inline]
+pub(crate) fn add_point_stiffness(out: &mut Matrix6<f64>, kp: &Matrix3<f64>, r: &Vector3<f64>) {
+    let s = skew(r);
+    let ks = kp * s;
+    let top_right = -ks;
+    let bottom_left = s * kp;
+    let bottom_right = -(s * ks);
+    for i in 0..3 {
+        for j in 0..3 {
+            out[(i, j)] += kp[(i, j)];
+            out[(i, j + 3)] += top_right[(i, j)];
+            out[(i + 3, j)] += bottom_left[(i, j)];
+            out[(i + 3, j + 3)] += bottom_right[(i, j)];
+        }
+    }
+}
+
+impl ContactModel {
+    pub fn new(hole: Hole, peg: Peg, edge_points: usize, k: f64, tangential_ratio: f64, mu: f64) -> Self {
+        let [level, z] = hole.wall_edge_centre();
+        let edges: Vec<Vector3<f64>> =
+            boundary_loop(hole.shape(), level, edge_points).into_iter().map(|p| Vector3::new(p[0], p[1], z)).collect();
+        let edge_class = vec![if hole.chamfer_width_m() > 0.0 { Class::Wall } else { Class::TopFace }; edges.len()];
+        let bound_r = peg.shape().bounding_radius();
+        ContactModel { hole, peg, edges, edge_class, k, kt: k * tangential_ratio, mu, bound_r }
+    }
+
+    pub fn memory(&self) -> Memory {
+        let (np, ne) = (self.peg.points.len(), self.edges.len());
+        Memory { peg: vec![None; np], edge: vec![None; ne], peg_cap: vec![0.0; np], edge_cap: vec![0.0; ne] }
+    }
+
+    /// Friction law: the tangential force for a tangential spring stretch `u_t`, capped at
+    /// `mu * f_n`; returns the force and whether the sample sticks.
+    #[inline]
+    fn friction(&self, u_t: Vector3<f64>, cap: f64) -> (Vector3<f64>, bool, f64, f64) {
+        let trial = u_t * -self.kt;
+        let norm = trial.norm();
+        if norm <= cap {
+            (trial, true, norm, 0.5 * norm * norm / self.kt)
+        } else {
+            // Huber energy: quadratic inside the cone, linear on it (C1 at the cone).
+            let f = if norm > 0.0 { trial * (cap / norm) } else { trial };
+            (f, false, norm, cap * norm / self.kt - 0.5 * cap * cap / self.kt)
+        }
+    }
+
+    /// Calls `visit` for every active contact at `pose`; `prev` is the last converged pose (where
+    /// new contacts anchor).
+    #[inline]
+    pub fn for_each(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory, mut visit: impl FnMut(&Sample)) {
+        let r = pose.rotation();
+        let t = pose.t;
+        // Broad phase: every peg point is at least this high (tilts below 90 degrees).
+        let lowest = t.z - self.bound_r * r[(2, 0)].hypot(r[(2, 1)]);
+        if lowest >= 0.0 {
+            return;
+        }
+        let r_prev = prev.rotation();
+        for (i, q) in self.peg.points.iter().enumerate() {
+            let qv = Vector3::new(q[0], q[1], q[2]);
+            let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
+            if z >= 0.0 {
+                continue;
+            }
+            let p = t + r * qv;
+            let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
+            let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
+            let f_n = self.k * pen.depth_m;
+            let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
+            let u = p - anchor;
+            let u_t = u - n * n.dot(&u);
+            let cap_n = memory.peg_cap[i];
+            let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+            let energy_j = 0.5 * f_n * pen.depth_m + e_t;
+            let class = pen.feature.into();
+            visit(&Sample {
+                point: p,
+                normal: n,
+                f_n,
+                f_t,
+                stick,
+                trial_n,
+                cap_n,
+                energy_j,
+                class,
+                edge: false,
+                index: i,
+            });
+        }
+        let rt = r.transpose();
+        let radius = self.hole.edge_radius_m();
+        for (j, e) in self.edges.iter().enumerate() {
+            let qv = rt * (e - t);
+            let Some((dist, n_peg)) = self.peg.distance([qv.x, qv.y, qv.z], radius) else { continue };
+            // The edge's tube pushes the peg away from its centre line, against the peg's
+            // outward normal.
+            let n = -(r * Vector3::new(n_peg[0], n_peg[1], n_peg[2]));
+            let f_n = self.k * (radius - dist);
+            let anchor_q = memory.edge[j].unwrap_or_else(|| r_prev.transpose() * (e - prev.t));
+            let u = (t + r * anchor_q) - e;
+            let u_t = u - n * n.dot(&u);
+            let cap_n = memory.edge_cap[j];
+            let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+            let energy_j = 0.5 * f_n * (radius - dist) + e_t;
+            let class = self.edge_class[j];
+            visit(&Sample {
+                point: e + n * dist,
+                normal: n,
+                f_n,
+                f_t,
+                stick,
+                trial_n,
+                cap_n,
+                energy_j,
+                class,
+                edge: true,
+                index: j,
+            });
+        }
+    }
+
+    /// Contact wrench about the tip, tangent stiffness and energy at `pose`.
+    pub fn evaluate(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory) -> Evaluation {
+        let mut ev = Evaluation {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+            stiffness: Matrix6::zeros(),
+            energy_j: 0.0,
+            active: 0,
+        };
+        let kt = self.kt;
+        let k = self.k;
+        self.for_each(pose, prev, memory, |s| {
+            let f = s.force();
+            let lever = s.point - pose.t;
+            ev.force += f;
+            ev.moment += lever.cross(&f);
+            ev.energy_j += s.energy_j;
+            let n = s.normal;
+            let nn = n * n.transpose();
+            // Hessian of the sample's energy, K_p = -df/dp (symmetric): the normal spring, plus
+            // the tangential spring when sticking, or, when sliding at the cap, the turning of
+            // the slip direction: (cap / |u_t|) (P - w w^T), P = I - n n^T.
+            let kp = if s.stick {
+                nn * (k - kt) + Matrix3::identity() * kt
+            } else if s.trial_n > 0.0 && s.cap_n > 0.0 {
+                let w = s.f_t / s.cap_n;
+                let p = Matrix3::identity() - nn;
+                nn * k + (p - w * w.transpose()) * (s.cap_n * kt / s.trial_n)
+            } else {
+                nn * k
+            };
+            add_point_stiffness(&mut ev.stiffness, &kp, &lever);
+            ev.active += 1;
+        });
+        ev
+    }
+
+    /// Writes into `next` the friction state of the converged `pose` (sliding anchors are dragged,
+    /// lost contacts forget theirs) and calls `visit` for each contact. `next` is a second buffer
+    /// the caller swaps in, so the hot path does not allocate.
+    pub fn commit(
+        &self,
+        pose: &BodyPose,
+        prev: &BodyPose,
+        memory: &Memory,
+        next: &mut Memory,
+        mut visit: impl FnMut(&Sample),
+    ) {
+        next.clear();
+        let mu = self.mu;
+        let r = pose.rotation();
+        let r_prev = prev.rotation();
+        self.for_each(pose, prev, memory, |s| {
+            if s.edge {
+                let e = self.edges[s.index];
+                let anchor_q = if s.stick {
+                    memory.edge[s.index].unwrap_or_else(|| r_prev.transpose() * (e - prev.t))
+                } else {
+                    // f_t = -kt * (w - e)_t  =>  the anchored peg point sits at w = e - f_t / kt.
+                    r.transpose() * (e - s.f_t / self.kt - pose.t)
+                };
+                next.edge[s.index] = Some(anchor_q);
+                next.edge_cap[s.index] = mu * s.f_n;
+            } else {
+                let q = self.peg.points[s.index];
+                let anchor = if s.stick {
+                    memory.peg[s.index].unwrap_or_else(|| prev.t + r_prev * Vector3::new(q[0], q[1], q[2]))
+                } else {
+                    // f_t = -kt * (p - a)_t  =>  a = p + f_t / kt.
+                    s.point + s.f_t / self.kt
+                };
+                next.peg[s.index] = Some(anchor);
+                next.peg_cap[s.index] = mu * s.f_n;
+            }
+            visit(s);
+        });
+    }
+}

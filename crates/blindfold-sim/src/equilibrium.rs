@@ -1,0 +1,175 @@
+//! Quasi-static equilibrium of the compliantly held peg.
+//!
+//! Unknown: the actual peg pose `x`. Given the commanded pose `x_c`, the holder's spring wrench
+//! `K (x_c - x)` (acting at the compliance centre), the contact wrench `W_c(x)` and the peg's weight
+//! balance: `K (x_c - x) + W_c(x) + W_g = 0`, written about the peg tip.
+//!
+//! Solved by damped Newton with the consistent tangent: the holder's stiffness (with the geometric
+//! term of its turning lever) plus each contact's `G^T K_i G`, where `K_i` is the exact derivative
+//! of the penalty-and-friction law (the spring for a sticking sample; for a sliding one, the
+//! normal spring, the friction's dependence on it and the turning of the slip direction). Sliding
+//! makes the tangent non-symmetric, so it is solved by LU.
+//! A backtracking line search on the residual norm keeps the stiff penalty contacts from
+//! overshooting; a sub-step that still does not converge is halved (continuation). Everything is
+//! deterministic: no randomness, fixed iteration order.
+
+use crate::contact::{BodyPose, ContactModel, Memory, add_point_stiffness, skew};
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+
+/// Lever length that weighs moments against forces in the residual norm, m.
+const MOMENT_SCALE_M: f64 = 0.01;
+
+/// The compliant holder and the peg's weight.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Holder {
+    /// Translational stiffness, N/m.
+    pub k_lin: Vector3<f64>,
+    /// Rotational stiffness, N m/rad.
+    pub k_rot: Vector3<f64>,
+    /// Compliance centre height above the tip, m.
+    pub centre_m: f64,
+    /// Peg weight, N (positive).
+    pub weight_n: f64,
+    /// Height of the peg's centre of mass above the tip, m.
+    pub com_m: f64,
+}
+
+/// Residual wrench (about the tip) and tangent stiffness.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Residual {
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    pub stiffness: Matrix6<f64>,
+    /// Total potential energy (holder, gravity, contacts), J.
+    pub energy_j: f64,
+}
+
+impl Residual {
+    fn merit(&self) -> f64 {
+        self.force.norm_squared() + (self.moment / MOMENT_SCALE_M).norm_squared()
+    }
+
+    fn converged(&self, tolerance_n: f64) -> bool {
+        self.force.norm() < tolerance_n && self.moment.norm() < tolerance_n * MOMENT_SCALE_M
+    }
+}
+
+pub(crate) fn residual(
+    model: &ContactModel,
+    holder: &Holder,
+    pose: &BodyPose,
+    cmd: &BodyPose,
+    prev: &BodyPose,
+    memory: &Memory,
+) -> Residual {
+    let ev = model.evaluate(pose, prev, memory);
+    let axis = pose.rotation().column(2).into_owned();
+    let lever_c = axis * holder.centre_m;
+    let centre = pose.t + lever_c;
+    let centre_cmd = cmd.t + cmd.rotation().column(2) * holder.centre_m;
+    let f_spring = holder.k_lin.component_mul(&(centre_cmd - centre));
+    let m_spring = holder.k_rot.component_mul(&(cmd.q * pose.q.inverse()).scaled_axis());
+    // (Energy below.)
+    let f_gravity = Vector3::new(0.0, 0.0, -holder.weight_n);
+    let lever_g = axis * holder.com_m;
+    let force = ev.force + f_spring + f_gravity;
+    let moment = ev.moment + lever_c.cross(&f_spring) + m_spring + lever_g.cross(&f_gravity);
+    let mut stiffness = ev.stiffness;
+    add_point_stiffness(&mut stiffness, &Matrix3::from_diagonal(&holder.k_lin), &lever_c);
+    // Geometric term: the spring force's lever turns with the peg, d(l x f)/dphi = [f]x [l]x.
+    let geometric = -(skew(&f_spring) * skew(&lever_c));
+    for i in 0..3 {
+        for j in 0..3 {
+            stiffness[(i + 3, j + 3)] += geometric[(i, j)];
+        }
+    }
+    for i in 0..3 {
+        stiffness[(i + 3, i + 3)] += holder.k_rot[i];
+    }
+    let d_c = centre_cmd - centre;
+    let phi = (cmd.q * pose.q.inverse()).scaled_axis();
+    let energy_j = 0.5 * d_c.dot(&holder.k_lin.component_mul(&d_c))
+        + 0.5 * phi.dot(&holder.k_rot.component_mul(&phi))
+        + holder.weight_n * (pose.t.z + lever_g.z)
+        + ev.energy_j;
+    Residual { force, moment, stiffness, energy_j }
+}
+
+/// Applies the twist `(dt, dphi)` (world frame, rotation about the tip) to `pose`.
+pub(crate) fn apply_twist(pose: &BodyPose, twist: &Vector6<f64>, alpha: f64) -> BodyPose {
+    let dt = Vector3::new(twist[0], twist[1], twist[2]) * alpha;
+    let dphi = Vector3::new(twist[3], twist[4], twist[5]) * alpha;
+    let mut q = UnitQuaternion::from_scaled_axis(dphi) * pose.q;
+    q.renormalize();
+    BodyPose { t: pose.t + dt, q }
+}
+
+/// Outcome of one sub-step solve.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Solved {
+    pub pose: BodyPose,
+    pub converged: bool,
+    pub iterations: usize,
+}
+
+/// Damped Newton from `start` for the commanded pose `cmd`, with the friction caps in `memory`
+/// held fixed: a minimisation of the total energy, whose gradient is minus the residual wrench.
+/// The step solves the symmetric positive definite tangent system, so it always points downhill
+/// and an Armijo backtracking line search on the energy always finds a decrease.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve(
+    model: &ContactModel,
+    holder: &Holder,
+    start: &BodyPose,
+    cmd: &BodyPose,
+    prev: &BodyPose,
+    memory: &Memory,
+    max_iterations: usize,
+    tolerance_n: f64,
+) -> Solved {
+    let mut pose = *start;
+    let mut res = residual(model, holder, &pose, cmd, prev, memory);
+    for it in 0..max_iterations {
+        if res.converged(tolerance_n) {
+            return Solved { pose, converged: true, iterations: it };
+        }
+        let rhs = Vector6::new(res.force.x, res.force.y, res.force.z, res.moment.x, res.moment.y, res.moment.z);
+        let step = match res.stiffness.cholesky() {
+            Some(c) => c.solve(&rhs),
+            None => match res.stiffness.lu().solve(&rhs) {
+                Some(s) => s,
+                None => return Solved { pose, converged: false, iterations: it },
+            },
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return Solved { pose, converged: false, iterations: it };
+        }
+        // Directional derivative of the energy along the step: -r . step (< 0 for SPD K).
+        let slope = -rhs.dot(&step);
+        let mut alpha = 1.0;
+        let mut accepted = None;
+        let merit0 = res.merit();
+        for _ in 0..30 {
+            let trial = apply_twist(&pose, &step, alpha);
+            let r = residual(model, holder, &trial, cmd, prev, memory);
+            // Armijo on the energy; or, once the energy differences drown in rounding near the
+            // solution, a decrease of the residual itself.
+            let armijo = r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0);
+            let residual_drop = r.merit() < (1.0 - 1e-4 * alpha) * merit0;
+            if r.energy_j.is_finite() && (armijo || residual_drop) {
+                accepted = Some((trial, r));
+                break;
+            }
+            alpha *= 0.5;
+        }
+        match accepted {
+            Some((p, r)) => {
+                pose = p;
+                res = r;
+            }
+            None => return Solved { pose, converged: res.converged(tolerance_n), iterations: it },
+        }
+    }
+    let converged = res.converged(tolerance_n);
+    Solved { pose, converged, iterations: max_iterations }
+}

@@ -37,6 +37,9 @@ pub struct RobotEmulatorSettings {
     pub start_pose: Cartesian,
     /// Keep every round-trip time (for the latency benchmark; preallocated for `cycles`).
     pub record_round_trips: bool,
+    /// Count missing replies before the PC has answered once. A real robot does (the PC must be
+    /// listening before the robot program starts RSI); `false` lets the emulator be started first.
+    pub count_late_before_first_reply: bool,
 }
 
 impl RobotEmulatorSettings {
@@ -54,6 +57,7 @@ impl RobotEmulatorSettings {
             duration: None,
             start_pose: Cartesian { x_mm: 500.0, y_mm: 0.0, z_mm: 300.0, a_deg: 0.0, b_deg: 0.0, c_deg: 180.0 },
             record_round_trips: false,
+            count_late_before_first_reply: true,
         }
     }
 }
@@ -233,6 +237,7 @@ fn clock<W: Workcell + Send>(
     let mut ipoc: u64 = 1_000_000;
     let step_ms = u64::try_from(s.cycle.as_millis()).unwrap_or(1).max(1);
     let mut late = 0u64;
+    let mut answered = false;
     let reason = 'run: loop {
         if stop.load(Ordering::Relaxed) {
             break StopReason::Requested;
@@ -254,7 +259,6 @@ fn clock<W: Workcell + Send>(
             }
             next = now;
         }
-        let deadline = next + s.cycle;
         ipoc += step_ms;
         let frame =
             RobotFrame { ipoc, actual: Some(pose), setpoint: Some(pose), delay: Some(late), ..RobotFrame::default() };
@@ -263,6 +267,9 @@ fn clock<W: Workcell + Send>(
             Err(e) => break StopReason::Socket(e.to_string()),
         };
         let t_send = Instant::now();
+        // The reply is due within one cycle of the datagram. Measured from the actual send, so
+        // the emulator's own scheduling delays (a loaded machine) are not charged to the PC.
+        let deadline = t_send + s.cycle;
         if let Err(e) = socket.send_to(bytes, s.target) {
             // The PC not listening yet (ICMP unreachable) is a missing reply, not the end.
             if e.kind() != std::io::ErrorKind::ConnectionRefused {
@@ -294,17 +301,22 @@ fn clock<W: Workcell + Send>(
         }
         let mut applied = None;
         match reply {
-            None => late += 1,
+            None => {
+                if answered || s.count_late_before_first_reply {
+                    late += 1;
+                }
+            }
             Some((r, _)) => {
+                answered = true;
                 if let Some(v) = limit_violation(&r.correction, s.max_mm_per_cycle, s.max_deg_per_cycle) {
-                    record(&report, reply, stale, bad, None);
+                    record(&report, reply, stale, bad, None, late);
                     break 'run v;
                 }
                 if !r.correction.is_zero() {
                     let inc = si_increment(&r.correction);
                     let moved = cell.lock().unwrap_or_else(|p| p.into_inner()).move_relative(&inc);
                     if let Err(e) = moved {
-                        record(&report, reply, stale, bad, None);
+                        record(&report, reply, stale, bad, None, late);
                         break 'run StopReason::CellFault(e.to_string());
                     }
                     let (p, c) = (pose.to_array(), r.correction.to_array());
@@ -313,7 +325,7 @@ fn clock<W: Workcell + Send>(
                 }
             }
         }
-        record(&report, reply, stale, bad, applied);
+        record(&report, reply, stale, bad, applied, late);
         if late >= s.max_late {
             break StopReason::TooManyLate { late };
         }
@@ -331,9 +343,11 @@ fn record(
     stale: u64,
     bad: u64,
     applied: Option<Cartesian>,
+    late: u64,
 ) {
     let Ok(mut r) = report.lock() else { return };
     r.cycles += 1;
+    r.late = late;
     r.stale_replies += stale;
     r.bad_replies += bad;
     if let Some((_, rtt)) = reply {
@@ -341,8 +355,6 @@ fn record(
         if r.round_trips.len() < r.round_trips.capacity() {
             r.round_trips.push(rtt);
         }
-    } else {
-        r.late += 1;
     }
     if let Some(c) = applied {
         r.moving_cycles += 1;

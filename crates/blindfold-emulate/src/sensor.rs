@@ -13,8 +13,6 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Status bit set when the cell reports saturation (the real Net F/T flags it in the status word).
-pub const STATUS_SATURATED: u32 = 0x0002_0000;
 /// Status bit set for any other error reading the cell.
 pub const STATUS_ERROR: u32 = 0x8000_0000;
 
@@ -35,6 +33,10 @@ pub struct SensorEmulatorSettings {
     pub ft_per_record: u32,
     /// First `rdt_sequence` (set near `u32::MAX` to exercise wrap-around).
     pub first_rdt_sequence: u32,
+    /// Status word sent while the cell reports saturation. A real Net F/T sets bits of its own;
+    /// the default 0 sends the clipped value (at the range) as healthy, so the client's own range
+    /// check is what reports it (as `CellError::Saturated`, like the simulator).
+    pub saturation_status: u32,
 }
 
 impl SensorEmulatorSettings {
@@ -48,6 +50,7 @@ impl SensorEmulatorSettings {
             records_per_datagram: 4,
             ft_per_record: 7,
             first_rdt_sequence: 0,
+            saturation_status: 0,
         }
     }
 }
@@ -193,7 +196,7 @@ fn serve_calib(l: TcpListener, cal: Calibration, stop: Arc<AtomicBool>, control:
     }
 }
 
-fn raw_counts<W: Workcell>(cell: &Mutex<W>, cal: &Calibration) -> ([i32; 6], u32) {
+fn raw_counts<W: Workcell>(cell: &Mutex<W>, cal: &Calibration, saturation_status: u32) -> ([i32; 6], u32) {
     match cell.lock().unwrap_or_else(|p| p.into_inner()).read_wrench() {
         Ok(w) => (cal.to_counts(&w), 0),
         Err(CellError::Saturated { component, value, .. }) => {
@@ -201,10 +204,11 @@ fn raw_counts<W: Workcell>(cell: &Mutex<W>, cal: &Calibration) -> ([i32; 6], u32
             let names = blindfold_core::wrench::COMPONENT_NAMES;
             if let Some(i) = names.iter().position(|n| *n == component) {
                 let mut w = [0.0; 6];
-                w[i] = value;
+                // Just past the range, so rounding to counts cannot bring it back inside.
+                w[i] = value * (1.0 + 1e-6);
                 c = cal.to_counts(&blindfold_core::Wrench::from_components(w));
             }
-            (c, STATUS_SATURATED)
+            (c, saturation_status)
         }
         Err(_) => ([0; 6], STATUS_ERROR),
     }
@@ -256,7 +260,7 @@ fn stream<W: Workcell + Send>(
                     Command::SetBias => {
                         ctl.stats.biases += 1;
                         drop(ctl);
-                        bias = raw_counts(&cell, &s.calibration).0;
+                        bias = raw_counts(&cell, &s.calibration, s.saturation_status).0;
                     }
                 },
             }
@@ -274,7 +278,7 @@ fn stream<W: Workcell + Send>(
         if injection == Injection::Dropout {
             continue;
         }
-        let (raw, mut status) = raw_counts(&cell, &s.calibration);
+        let (raw, mut status) = raw_counts(&cell, &s.calibration, s.saturation_status);
         if let Injection::Status(st) = injection {
             status |= st;
         }

@@ -63,6 +63,10 @@ pub struct NetFtSettings {
     pub fresh_samples: u32,
     /// Time allowed for the calibration query and for the first sample.
     pub start_timeout: Duration,
+    /// Measuring range of each component `[fx, fy, fz, tx, ty, tz]` (N, N m), if known: a reading
+    /// at or beyond it is reported as [`CellError::Saturated`], as the `ForceSensor` contract
+    /// asks, rather than as a value. (An ATI Gamma US-15-50: 66.7 N and 5.65 N m.)
+    pub range: Option<[f64; 6]>,
 }
 
 impl NetFtSettings {
@@ -76,6 +80,7 @@ impl NetFtSettings {
             stale_after: Duration::from_millis(100),
             fresh_samples: 1,
             start_timeout: Duration::from_secs(2),
+            range: None,
         }
     }
 
@@ -85,6 +90,9 @@ impl NetFtSettings {
         }
         if self.start_timeout.is_zero() {
             return Err(NetFtError::Config { name: "start_timeout", reason: "must be > 0" });
+        }
+        if self.range.is_some_and(|r| r.iter().any(|v| !(v.is_finite() && *v > 0.0))) {
+            return Err(NetFtError::Config { name: "range", reason: "every component must be finite and > 0" });
         }
         if self.fresh_samples > 1000 {
             return Err(NetFtError::Config { name: "fresh_samples", reason: "must be <= 1000" });
@@ -345,7 +353,15 @@ impl Drop for NetFtSensor {
 
 impl ForceSensor for NetFtSensor {
     fn read_wrench(&mut self) -> Result<Wrench, CellError> {
-        self.read().map_err(CellError::from)
+        let w = self.read()?;
+        if let Some(range) = self.settings.range {
+            let c = w.components();
+            if let Some(i) = (0..6).find(|&i| c[i].abs() >= range[i]) {
+                let component = blindfold_core::wrench::COMPONENT_NAMES[i];
+                return Err(CellError::Saturated { component, value: c[i], range: range[i] });
+            }
+        }
+        Ok(w)
     }
 }
 

@@ -192,3 +192,22 @@ fn rejects_zero_stale_time() {
     let s = NetFtSettings { stale_after: Duration::ZERO, ..settings("127.0.0.1:9".parse().unwrap()) };
     assert!(matches!(NetFtSensor::connect(s), Err(NetFtError::Config { name: "stale_after", .. })));
 }
+
+#[test]
+fn a_reading_at_the_range_is_saturated_not_a_value() {
+    // 70 N on fz with a 66.7 N range.
+    let d: Vec<Vec<u8>> = (0..100).map(|k| rec(k, k, 70_000_000)).collect();
+    let (addr, sensor) = scripted_sensor(d, Duration::from_millis(2));
+    let s = NetFtSettings { range: Some([66.7, 66.7, 66.7, 5.65, 5.65, 5.65]), ..settings(addr) };
+    let mut ft = NetFtSensor::connect(s).unwrap();
+    let e = ft.read_wrench().unwrap_err();
+    assert!(matches!(e, CellError::Saturated { component: "fz", range, .. } if range == 66.7), "{e}");
+    drop(ft);
+    sensor.join().unwrap();
+}
+
+#[test]
+fn rejects_non_positive_range() {
+    let s = NetFtSettings { range: Some([1.0, 1.0, 0.0, 1.0, 1.0, 1.0]), ..settings("127.0.0.1:9".parse().unwrap()) };
+    assert!(matches!(NetFtSensor::connect(s), Err(NetFtError::Config { name: "range", .. })));
+}

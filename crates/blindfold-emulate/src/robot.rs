@@ -40,6 +40,12 @@ pub struct RobotEmulatorSettings {
     /// Count missing replies before the PC has answered once. A real robot does (the PC must be
     /// listening before the robot program starts RSI); `false` lets the emulator be started first.
     pub count_late_before_first_reply: bool,
+    /// In a cycle whose reply is late, reuse the last correction received (the protocol notes'
+    /// reading of RSI, and why the PC must send zeros when idle); `false` holds still.
+    pub repeat_last_on_late: bool,
+    /// Fault injection for tests: treat the reply of every n-th cycle as late (as if it had
+    /// missed its deadline), whatever the PC did.
+    pub late_every: Option<u64>,
 }
 
 impl RobotEmulatorSettings {
@@ -58,6 +64,8 @@ impl RobotEmulatorSettings {
             start_pose: Cartesian { x_mm: 500.0, y_mm: 0.0, z_mm: 300.0, a_deg: 0.0, b_deg: 0.0, c_deg: 180.0 },
             record_round_trips: false,
             count_late_before_first_reply: true,
+            repeat_last_on_late: true,
+            late_every: None,
         }
     }
 }
@@ -238,6 +246,8 @@ fn clock<W: Workcell + Send>(
     let step_ms = u64::try_from(s.cycle.as_millis()).unwrap_or(1).max(1);
     let mut late = 0u64;
     let mut answered = false;
+    let mut last_received = Cartesian::ZERO;
+    let mut k: u64 = 0;
     let reason = 'run: loop {
         if stop.load(Ordering::Relaxed) {
             break StopReason::Requested;
@@ -299,12 +309,18 @@ fn clock<W: Workcell + Send>(
                 Err(_) => {}
             }
         }
+        k += 1;
+        if s.late_every.is_some_and(|n| n > 0 && k % n == 0) && reply.is_some() {
+            reply = None;
+            stale += 1;
+        }
         let mut applied = None;
-        match reply {
+        let correction = match reply {
             None => {
                 if answered || s.count_late_before_first_reply {
                     late += 1;
                 }
+                if s.repeat_last_on_late { last_received } else { Cartesian::ZERO }
             }
             Some((r, _)) => {
                 answered = true;
@@ -312,18 +328,20 @@ fn clock<W: Workcell + Send>(
                     record(&report, reply, stale, bad, None, late);
                     break 'run v;
                 }
-                if !r.correction.is_zero() {
-                    let inc = si_increment(&r.correction);
-                    let moved = cell.lock().unwrap_or_else(|p| p.into_inner()).move_relative(&inc);
-                    if let Err(e) = moved {
-                        record(&report, reply, stale, bad, None, late);
-                        break 'run StopReason::CellFault(e.to_string());
-                    }
-                    let (p, c) = (pose.to_array(), r.correction.to_array());
-                    pose = Cartesian::from_array(std::array::from_fn(|i| p[i] + c[i]));
-                    applied = Some(r.correction);
-                }
+                last_received = r.correction;
+                r.correction
             }
+        };
+        if !correction.is_zero() {
+            let inc = si_increment(&correction);
+            let moved = cell.lock().unwrap_or_else(|p| p.into_inner()).move_relative(&inc);
+            if let Err(e) = moved {
+                record(&report, reply, stale, bad, None, late);
+                break 'run StopReason::CellFault(e.to_string());
+            }
+            let (p, c) = (pose.to_array(), correction.to_array());
+            pose = Cartesian::from_array(std::array::from_fn(|i| p[i] + c[i]));
+            applied = Some(correction);
         }
         record(&report, reply, stale, bad, applied, late);
         if late >= s.max_late {

@@ -80,6 +80,47 @@ fn motions_reach_the_cell_in_si_split_within_the_limit() {
 }
 
 #[test]
+fn late_replies_are_made_good_so_the_cell_moves_exactly_as_commanded() {
+    for repeat in [true, false] {
+        let cell = Arc::new(Mutex::new(Recording::default()));
+        let s = RsiSettings { late_reply_repeats_last: repeat, ..rsi(2) };
+        let mut robot = RsiRobot::start(s.check().unwrap()).unwrap();
+        let es = RobotEmulatorSettings {
+            late_every: Some(3),
+            repeat_last_on_late: repeat,
+            max_late: 10_000,
+            ..emu(robot.local_addr(), 2)
+        };
+        let e = RobotEmulator::start(es, Arc::clone(&cell)).unwrap();
+        let moves = [
+            PoseIncrement { dx_m: 0.5e-3, ..PoseIncrement::ZERO },
+            PoseIncrement { dy_m: -0.35e-3, dz_m: -0.5e-3, ..PoseIncrement::ZERO },
+            PoseIncrement { drz_rad: 0.5_f64.to_radians(), ..PoseIncrement::ZERO },
+        ];
+        for m in &moves {
+            robot.move_relative(m).unwrap();
+        }
+        let want = sum(&moves);
+        let got = sum(&cell.lock().unwrap().moves);
+        for i in 0..6 {
+            assert!((got[i] - want[i]).abs() < 1e-9, "repeat={repeat}: {got:?} vs {want:?}");
+        }
+        // Idle for a while: late zero replies must not make it drift.
+        std::thread::sleep(Duration::from_millis(60));
+        let idle = sum(&cell.lock().unwrap().moves);
+        for i in 0..6 {
+            assert!((idle[i] - want[i]).abs() < 1e-9, "repeat={repeat}: drifted to {idle:?}");
+        }
+        let st = robot.stats();
+        assert!(st.robot_late > 0 && st.motions == 3, "{st:?}");
+        if !repeat {
+            assert!(st.resent_corrections > 0, "a held cycle must be made good: {st:?}");
+        }
+        e.stop();
+    }
+}
+
+#[test]
 fn a_pc_that_stops_answering_makes_the_robot_stop_after_max_late() {
     let cell = Arc::new(Mutex::new(Recording::default()));
     let mut robot = RsiRobot::start(rsi(2).check().unwrap()).unwrap();

@@ -33,6 +33,10 @@ pub struct RsiSettings {
     pub connect_timeout: Duration,
     /// Slack a motion gets beyond its planned duration before it times out.
     pub move_timeout_margin: Duration,
+    /// What the robot does in a cycle whose reply was late: `true` (the protocol notes' reading
+    /// of RSI) reuses the last correction it received, `false` holds still. The streamer accounts
+    /// for it when the robot's `Delay` count rises.
+    pub late_reply_repeats_last: bool,
 }
 
 impl Default for RsiSettings {
@@ -50,6 +54,7 @@ impl Default for RsiSettings {
             watchdog: Duration::from_millis(100),
             connect_timeout: Duration::from_secs(5),
             move_timeout_margin: Duration::from_millis(500),
+            late_reply_repeats_last: true,
         }
     }
 }

@@ -120,7 +120,10 @@ impl RsiRobot {
         if let Some(f) = &st.fault {
             return Err(fault_error(f, &self.cfg));
         }
-        st.active = Some(Active { id, plan, sent: 0 });
+        for (t, d) in st.target.iter_mut().zip(total) {
+            *t += d;
+        }
+        st.active = Some(Active { id, cycles: plan.cycles, sent: 0 });
         loop {
             if st.done_id == id {
                 return Ok(());
@@ -131,6 +134,8 @@ impl RsiRobot {
             let left = timeout.saturating_sub(t0.elapsed());
             if left.is_zero() {
                 let sent = st.active.take().map_or(0, |a| a.sent);
+                // Stop where the robot is: nothing more is streamed.
+                st.target = st.accumulated;
                 st.fault = Some(Fault::MoveTimedOut);
                 return Err(RsiError::MoveTimeout {
                     waited_ms: ms(t0.elapsed()),
@@ -151,15 +156,15 @@ impl RsiRobot {
         self.execute(total)
     }
 
-    /// Streams the robot back to where streaming started, undoing every correction sent (exactly,
-    /// in wire units). When the tool is below its start height it first retracts along z, so a
+    /// Streams the robot back to where streaming started, undoing every correction executed
+    /// (exactly, in wire units). When the tool is below its start height it first retracts along z, so a
     /// peg in the hole comes straight out before moving sideways; otherwise the lateral and
     /// rotational part goes first and z last.
     ///
     /// # Errors
     /// As [`RsiRobot::move_increment`].
     pub fn return_to_start(&mut self) -> Result<(), RsiError> {
-        let acc = self.shared.lock().accumulated;
+        let acc = self.shared.lock().target;
         let back = acc.map(|v| -v);
         let z_only = [0, 0, back[2], 0, 0, 0];
         let rest = [back[0], back[1], 0, back[3], back[4], back[5]];

@@ -109,6 +109,9 @@ pub struct RsiStats {
     pub moving_cycles: u64,
     /// Motions completed.
     pub motions: u64,
+    /// Late replies after which the robot executed something other than what the reply carried
+    /// (its `Delay` count rose): the streamer corrected its account and made good the difference.
+    pub resent_corrections: u64,
     /// Reply latency (from the datagram's receipt to the reply's send).
     pub latency: LatencyHistogram,
 }

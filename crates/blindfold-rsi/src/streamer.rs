@@ -2,9 +2,17 @@
 //!
 //! This is the paper's slave computer (section 2): the robot's streaming mode demands an answer
 //! every cycle, so a dedicated thread keeps the loop alive while the host (the controller) thinks.
-//! The host posts one [`Plan`] at a time and waits; the streamer sends its per-cycle parts, then
-//! reports completion on the next robot datagram (the robot has executed the last part by then).
+//! The host posts one motion at a time and waits. The streamer tracks a *target* (the sum of every
+//! motion requested) and its account of what the robot executed; each cycle it sends the first
+//! per-cycle part of the [`Plan`] for the difference, and reports completion on the first robot
+//! datagram after the difference reached zero (the robot has executed the last part by then).
 //! With nothing to do it sends an explicit zero correction, never a repeat of the last one.
+//!
+//! Late replies: a reply that misses its cycle is not executed; the robot instead reuses the last
+//! correction it received (that is why idle cycles must send zeros) and its `Delay` count rises
+//! by the next datagram. The streamer sees the rise, corrects its account (the part it sent was
+//! not executed, the previous one was executed again, if `late_reply_repeats_last`) and the
+//! target tracking makes good the difference in the following cycles, idle or not.
 //!
 //! The per-cycle path (receive, parse, pick the correction, format, send, record) takes the shared
 //! lock twice, briefly, and never allocates.
@@ -36,7 +44,10 @@ pub enum Fault {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Active {
     pub id: u64,
-    pub plan: Plan,
+    /// Cycles the motion was planned for (for reporting).
+    #[allow(dead_code)] // kept for debugging output (`{:?}`)
+    pub cycles: u32,
+    /// Cycles sent so far.
     pub sent: u32,
 }
 
@@ -49,7 +60,11 @@ pub(crate) struct State {
     pub connected: bool,
     pub stop: bool,
     pub stats: RsiStats,
-    /// Sum of every correction sent since start (or since the last reset), wire units.
+    /// Where the robot should be, relative to where streaming started, wire units: every
+    /// motion requested adds its total.
+    pub target: [i64; 6],
+    /// Where the robot is by our account: every correction it executed (a reply it received, or
+    /// a repetition of the last one when a reply was late), wire units.
     pub accumulated: [i64; 6],
     /// The last frame from the robot.
     pub last_frame: Option<crate::frame::RobotFrame>,
@@ -71,6 +86,7 @@ impl Shared {
                 connected: false,
                 stop: false,
                 stats: RsiStats::default(),
+                target: [0; 6],
                 accumulated: [0; 6],
                 last_frame: None,
             }),
@@ -95,6 +111,11 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
     let limits = limits_units(s.max_mm_per_cycle, s.max_deg_per_cycle);
     debug_assert!(Plan::new([0; 6], limits).is_zero());
     let mut last_valid: Option<Instant> = None;
+    // The last correction sent, the last one the robot is known to have received (wire units),
+    // and the robot's late count in the last datagram.
+    let mut last_step = [0i64; 6];
+    let mut robot_last = [0i64; 6];
+    let mut last_delay: Option<u64> = None;
     let fault = loop {
         if shared.lock().stop {
             break Fault::Shutdown;
@@ -132,26 +153,36 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
             if let Some(d) = frame.delay {
                 st.stats.robot_late = d;
             }
-            let mut step = [0i64; 6];
-            let mut completed = false;
-            if let Some(a) = st.active.as_mut() {
-                if a.sent < a.plan.cycles {
-                    step = a.plan.step(a.sent);
-                    a.sent += 1;
-                } else {
-                    // The previous datagram carried the last part; this one shows the robot is
-                    // still with us after executing it.
-                    completed = true;
+            let lost = matches!((last_delay, frame.delay), (Some(before), Some(now)) if now > before);
+            last_delay = frame.delay;
+            if lost {
+                // Our last reply was late: the robot executed `robot_last` (again) instead.
+                let executed = if s.late_reply_repeats_last { robot_last } else { [0; 6] };
+                if executed != last_step {
+                    for i in 0..6 {
+                        st.accumulated[i] += executed[i] - last_step[i];
+                    }
+                    st.stats.resent_corrections += 1;
                 }
+            } else {
+                robot_last = last_step;
             }
-            if completed {
-                let id = st.active.take().map_or(0, |a| a.id);
-                st.done_id = id;
+            let remaining: [i64; 6] = std::array::from_fn(|i| st.target[i] - st.accumulated[i]);
+            let step = if remaining == [0; 6] { [0; 6] } else { Plan::new(remaining, limits).step(0) };
+            if step != [0; 6] {
+                if let Some(a) = st.active.as_mut() {
+                    a.sent += 1;
+                }
+            } else if let Some(a) = st.active.take() {
+                // The difference is zero as of this datagram: the robot executed the last part.
+                st.done_id = a.id;
                 st.stats.motions += 1;
                 shared.cv.notify_all();
-            } else if !was_connected {
+            }
+            if !was_connected {
                 shared.cv.notify_all();
             }
+            last_step = step;
             if step != [0; 6] {
                 st.stats.moving_cycles += 1;
                 for (acc, d) in st.accumulated.iter_mut().zip(step) {
@@ -178,5 +209,6 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
         st.fault = Some(fault);
     }
     st.active = None;
+    st.target = st.accumulated;
     shared.cv.notify_all();
 }

@@ -1,6 +1,6 @@
 //! Guards the house rule "no allocation in the per-cycle path": a counting global allocator
-//! watches the process while the streamer answers a robot and executes motions. This file holds
-//! a single test so no other test's threads allocate in the window.
+//! watches the process while the streamer answers a robot and executes motions. It runs without
+//! the libtest harness (`harness = false`), so no test-runner thread allocates in the window.
 
 use blindfold_core::{PoseIncrement, Robot};
 use blindfold_rsi::{Cartesian, ReplyWriter, RobotFrame, RobotFrameWriter, RsiRobot, RsiSettings, SensorReply};
@@ -30,7 +30,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
+fn main() {
+    per_cycle_path_does_not_allocate();
+    println!("no_alloc: ok");
+}
+
 fn per_cycle_path_does_not_allocate() {
     // Frame layer alone.
     let frame = b"<Rob TYPE=\"KUKA\"><RIst X=\"1\" Y=\"2\" Z=\"3\" A=\"4\" B=\"5\" C=\"6\"/><Delay D=\"0\"/><IPOC>5</IPOC></Rob>";

@@ -194,8 +194,10 @@ impl Figure {
         match self {
             Figure::Pkb => format!(
                 "The {} teaching patterns, one column each: its six scaled F/T components (fx, fy, fz, mx, my, mz) \
-                 rise from 0.5 when positive and fall when negative; the motion each pattern maps to is written on top.",
-                record.pkb.len()
+                 rise from 0.5 when positive and fall when negative; the motion each pattern maps to is written on top. \
+                 The value axis spans 0.5 ± {} (shared with the learned-pattern figure).",
+                record.pkb.len(),
+                half_range(record)
             ),
             Figure::LearnedPatterns => format!(
                 "The {} patterns learned on-line, grouped by the motion they map to (count in brackets); the number \
@@ -247,8 +249,8 @@ pub fn draw_figure<DB: DrawingBackend>(
     style::register_fonts();
     let ins = figure.insertion(record)?;
     let drawn = match figure {
-        Figure::Pkb => draw_pkb(area, &record.pkb),
-        Figure::LearnedPatterns => draw_learned(area, &record.learned),
+        Figure::Pkb => draw_pkb(area, &record.pkb, half_range(record)),
+        Figure::LearnedPatterns => draw_learned(area, &record.learned, half_range(record)),
         Figure::PatternSpace => space::draw_pattern_space(area, record),
         Figure::LearningCurves => curves::draw_learning_curves(area, record),
         Figure::Insertion(_) => match ins {
@@ -259,23 +261,38 @@ pub fn draw_figure<DB: DrawingBackend>(
     drawn.map_err(|message| ReportError::Draw { figure: figure.file_stem(record), message })
 }
 
-fn draw_pkb<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, pkb: &[PatternRecord]) -> Result<(), String> {
+/// The value scale the PKB and learned-pattern figures share.
+fn half_range(record: &CampaignRecord) -> f64 {
+    patterns::value_half_range(record.pkb.iter().chain(&record.learned).map(|p| &p.pattern))
+}
+
+fn draw_pkb<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    pkb: &[PatternRecord],
+    half_range: f64,
+) -> Result<(), String> {
     patterns::draw_pattern_columns(
         area,
         &format!("Primitive knowledge base: {} patterns", pkb.len()),
         "PKB pattern (the motion it maps to on top)",
         &patterns::pkb_groups(pkb),
         "the PKB is empty",
+        half_range,
     )
 }
 
-fn draw_learned<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, learned: &[PatternRecord]) -> Result<(), String> {
+fn draw_learned<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    learned: &[PatternRecord],
+    half_range: f64,
+) -> Result<(), String> {
     patterns::draw_pattern_columns(
         area,
         &format!("Learned patterns: {} in the campaign, grouped by motion", learned.len()),
         "learned pattern (number: the insertion that learned it)",
         &patterns::learned_groups(learned),
         "no patterns were learned in this campaign",
+        half_range,
     )
 }
 
@@ -340,6 +357,15 @@ pub struct ReportSummary {
 
 /// Renders every figure of `record` as SVG and PNG into `out_dir` (created if needed) and writes
 /// `index.html` showing them with Table 1. Existing files of the same names are replaced.
+///
+/// ```
+/// let record = blindfold_report::sample::sample_campaign();
+/// let dir = tempfile::tempdir()?;
+/// let summary = blindfold_report::render_report(&record, dir.path())?;
+/// assert!(summary.index.is_file());
+/// assert_eq!(summary.figures.len(), 4 + record.insertions.len());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn render_report(record: &CampaignRecord, out_dir: &Path) -> Result<ReportSummary, ReportError> {
     std::fs::create_dir_all(out_dir)
         .map_err(|source| ReportError::CreateDir { path: out_dir.to_path_buf(), source })?;

@@ -1,7 +1,7 @@
 //! Pattern columns (the paper's Figs. 7 and 12): one column per pattern, six bars per column
 //! rising from 0.5 (zero) for positive components and falling for negative ones.
 
-use crate::style::{COMPONENT_COLOURS, GUIDE, INK, LegendMark, de, draw_legend_row, text};
+use crate::style::{COMPONENT_COLOURS, GUIDE, INK, LegendMark, de, draw_legend_row, text, tick};
 use blindfold_core::motion::PrimitiveMotion;
 use blindfold_core::record::{PatternRecord, Provenance};
 use blindfold_core::wrench::COMPONENT_NAMES;
@@ -14,6 +14,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 pub(crate) struct ColumnGroup {
     /// Label over the group.
     pub label: String,
+    /// Label used when the group is too narrow for `label`.
+    pub short: String,
     /// The patterns and the caption under each.
     pub columns: Vec<([f64; 6], String)>,
 }
@@ -24,6 +26,7 @@ pub(crate) fn pkb_groups(pkb: &[PatternRecord]) -> Vec<ColumnGroup> {
         .enumerate()
         .map(|(i, p)| ColumnGroup {
             label: p.motion.name().to_string(),
+            short: p.motion.name().to_string(),
             columns: vec![(p.pattern, format!("{}", i + 1))],
         })
         .collect()
@@ -46,19 +49,36 @@ pub(crate) fn learned_groups(learned: &[PatternRecord]) -> Vec<ColumnGroup> {
                     (p.pattern, caption)
                 })
                 .collect();
-            (!columns.is_empty()).then(|| ColumnGroup { label: format!("{} ({})", m.name(), columns.len()), columns })
+            (!columns.is_empty()).then(|| ColumnGroup {
+                label: format!("{} ({})", m.name(), columns.len()),
+                short: m.name().to_string(),
+                columns,
+            })
         })
         .collect()
 }
 
-/// Draws pattern columns with a title, a legend of the six components and axis labels.
+/// Half-height of the value axis around 0.5 that shows every component of `patterns`: the
+/// largest deviation from 0.5 with a margin, rounded up to 0.05, 0.1, 0.2, 0.3 or 0.5. Real
+/// patterns are often small (a few newtons of a ±15 lbf range); zooming keeps them readable,
+/// and the PKB and learned figures share one scale when given the same patterns.
+pub(crate) fn value_half_range<'a>(patterns: impl Iterator<Item = &'a [f64; 6]>) -> f64 {
+    let dev = patterns.flat_map(|p| p.iter()).filter(|v| v.is_finite()).map(|v| (v - 0.5).abs()).fold(0.0, f64::max);
+    [0.05, 0.1, 0.2, 0.3, 0.5].into_iter().find(|r| dev * 1.1 <= *r).unwrap_or(0.5)
+}
+
+/// Draws pattern columns with a title, a legend of the six components and axis labels; the
+/// value axis spans `0.5 ± half_range`.
 pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     x_desc: &str,
     groups: &[ColumnGroup],
     empty_note: &str,
+    half_range: f64,
 ) -> Result<(), String> {
+    let r = half_range;
+    let (lo, hi) = (0.5 - r, 0.5 + r);
     let area = root.titled(title, text(22.0)).map_err(de)?;
     let (legend, body) = area.split_vertically(34);
     let entries: Vec<(LegendMark, String)> =
@@ -84,15 +104,17 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
         .margin_right(24)
         .x_label_area_size(34)
         .y_label_area_size(70)
-        .build_cartesian_2d(-0.3..x_max + 0.3, -0.08..1.14)
+        .build_cartesian_2d(-0.3..x_max + 0.3, lo - 0.16 * r..hi + 0.28 * r)
         .map_err(de)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
         .y_labels(11)
-        .y_label_formatter(&|v| if (-1e-9..=1.0 + 1e-9).contains(v) { format!("{v:.1}") } else { String::new() })
-        .y_desc("scaled component (0 = -15 lbf, 0.5 = zero, 1 = +15 lbf)")
+        .y_label_formatter(&|v| {
+            if (lo - 1e-9..=hi + 1e-9).contains(v) { tick(*v, if r < 0.25 { 2 } else { 1 }) } else { String::new() }
+        })
+        .y_desc("scaled component (0.5 = zero; 0 and 1 = -15 and +15 lbf)")
         .x_desc(x_desc)
         .label_style(text(13.0))
         .axis_desc_style(text(15.0))
@@ -105,7 +127,7 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
         chart
             .draw_series(std::iter::once(Text::new(
                 empty_note.to_string(),
-                (x_max / 2.0, 0.6),
+                (x_max / 2.0, 0.5 + 0.3 * r),
                 text(18.0).pos(Pos::new(HPos::Center, VPos::Center)),
             )))
             .map_err(de)?;
@@ -119,7 +141,7 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
         let bars = groups.iter().zip(&starts).flat_map(|(g, (first, _))| {
             g.columns.iter().enumerate().map(move |(j, (pattern, _))| {
                 let x0 = first + j as f64 + PAD + k as f64 * BAR;
-                let v = if pattern[k].is_finite() { pattern[k].clamp(0.0, 1.0) } else { 0.5 };
+                let v = if pattern[k].is_finite() { pattern[k].clamp(lo, hi) } else { 0.5 };
                 let (top, bottom) = if v >= 0.5 { (v, 0.5) } else { (0.5, v) };
                 Rectangle::new([(x0, top), (x0 + BAR * 0.85, bottom)], colour.filled())
             })
@@ -127,23 +149,49 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
         chart.draw_series(bars).map_err(de)?;
     }
 
-    let caption_size = (700.0 / n_columns.max(1) as f64).clamp(9.0, 14.0);
+    let px_per_column = body.dim_in_pixel().0 as f64 / (x_max + 0.6);
+    let caption_size = (px_per_column * 0.6).clamp(8.0, 14.0);
     let caption_style = text(caption_size).pos(Pos::new(HPos::Center, VPos::Center));
     let label_size = if groups.len() > 14 { 11.0 } else { 15.0 };
     let label_style = text(label_size).pos(Pos::new(HPos::Center, VPos::Center));
     for (g, (first, end)) in groups.iter().zip(&starts) {
         chart
-            .draw_series(std::iter::once(Text::new(g.label.clone(), ((first + end) / 2.0, 1.075), label_style.clone())))
+            .draw_series(std::iter::once(Text::new(
+                if (g.label.len() as f64) * label_size * 0.62 < (end - first + GAP * 0.8) * px_per_column {
+                    g.label.clone()
+                } else {
+                    g.short.clone()
+                },
+                ((first + end) / 2.0, hi + 0.15 * r),
+                label_style.clone(),
+            )))
             .map_err(de)?;
         chart
             .draw_series(g.columns.iter().enumerate().map(|(j, (_, caption))| {
-                Text::new(caption.clone(), (first + j as f64 + 0.5, -0.04), caption_style.clone())
+                Text::new(caption.clone(), (first + j as f64 + 0.5, lo - 0.08 * r), caption_style.clone())
             }))
             .map_err(de)?;
         if *end < x_max {
             let sep = end + GAP / 2.0;
-            chart.draw_series(LineSeries::new([(sep, -0.08), (sep, 1.14)], GUIDE.stroke_width(1))).map_err(de)?;
+            chart
+                .draw_series(LineSeries::new([(sep, lo - 0.16 * r), (sep, hi + 0.28 * r)], GUIDE.stroke_width(1)))
+                .map_err(de)?;
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_range_zooms_on_small_patterns_and_caps_at_the_full_scale() {
+        let small = [[0.55, 0.5, 0.47, 0.5, 0.5, 0.5]];
+        assert_eq!(value_half_range(small.iter()), 0.1);
+        let full = [[0.0, 1.0, 0.5, 0.5, 0.5, 0.5]];
+        assert_eq!(value_half_range(full.iter()), 0.5);
+        assert_eq!(value_half_range([[0.5; 6]].iter()), 0.05);
+        assert_eq!(value_half_range(std::iter::empty()), 0.05);
+    }
 }

@@ -167,7 +167,7 @@ pub(crate) fn draw_pattern_space<DB: DrawingBackend>(
         (x0, x1, y0, y1) = (-0.5, 0.5, -0.5, 0.5);
     }
     let pad = |lo: f64, hi: f64| {
-        let p = ((hi - lo) * 0.12).max(0.05);
+        let p = ((hi - lo) * 0.12).max(0.005);
         (lo - p, hi + p)
     };
     let (x0, x1) = pad(x0, x1);

@@ -157,9 +157,17 @@ impl Figure {
             Figure::PatternSpace => "pattern-space".into(),
             Figure::LearningCurves => "learning-curves".into(),
             Figure::Insertion(pos) => {
-                let width = record.insertions.iter().map(|i| i.index).max().unwrap_or(0).to_string().len().max(2);
-                let index = record.insertions.get(*pos).map_or(*pos + 1, |i| i.index);
-                format!("insertion-{index:0width$}")
+                // By insertion index when the indices are unique (they are in every protocol we
+                // run), else by position, so that no file overwrites another.
+                let mut seen = std::collections::HashSet::new();
+                let unique = record.insertions.iter().all(|i| seen.insert(i.index));
+                let number = |p: usize| match record.insertions.get(p) {
+                    Some(i) if unique => i.index,
+                    _ => p + 1,
+                };
+                let largest = (0..record.insertions.len()).map(number).max().unwrap_or(0);
+                let width = largest.to_string().len().max(2);
+                format!("insertion-{:0width$}", number(*pos))
             }
         }
     }

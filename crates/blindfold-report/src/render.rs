@@ -59,15 +59,17 @@ where
     encode_png(&pixels, w, h).map_err(|e| e.to_string())
 }
 
-/// Encodes an RGB8 buffer. Fast compression: figures are mostly flat colour, so the files stay
-/// small and encoding stays a few milliseconds.
+/// Encodes an RGB8 buffer. Adaptive filtering with default zlib compression: a 22-insertion
+/// report is about 4 MB of PNG and renders in under a second in release (fast compression
+/// halves the time but doubles the size).
 fn encode_png(pixels: &[u8], w: u32, h: u32) -> Result<Vec<u8>, png::EncodingError> {
     let mut bytes = Vec::with_capacity(64 * 1024);
     {
         let mut enc = png::Encoder::new(&mut bytes, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Fast);
+        enc.set_compression(png::Compression::Default);
+        enc.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
         let mut writer = enc.write_header()?;
         writer.write_image_data(pixels)?;
         writer.finish()?;

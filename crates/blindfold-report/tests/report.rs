@@ -198,6 +198,19 @@ fn an_empty_campaign_still_renders() {
 }
 
 #[test]
+fn insertion_files_never_overwrite_each_other() {
+    let mut record = sample_campaign();
+    let stems = |r: &CampaignRecord| -> Vec<String> {
+        (0..r.insertions.len()).map(|p| Figure::Insertion(p).file_stem(r)).collect()
+    };
+    assert_eq!(stems(&record), ["insertion-01", "insertion-02", "insertion-03"]);
+    record.insertions[2].index = 120;
+    assert_eq!(stems(&record), ["insertion-001", "insertion-002", "insertion-120"]);
+    record.insertions[2].index = 1;
+    assert_eq!(stems(&record), ["insertion-01", "insertion-02", "insertion-03"], "duplicate indices: by position");
+}
+
+#[test]
 fn the_page_references_only_files_that_exist() {
     let dir = tempfile::tempdir().unwrap();
     let summary = render_report(&sample_campaign(), dir.path()).unwrap();

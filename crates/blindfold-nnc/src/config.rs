@@ -61,6 +61,8 @@ pub struct RawSensor {
     pub torque_range_nm: Option<f64>,
     /// Bias the sensor (subtract the first reading) at the start of every insertion.
     pub tare: Option<bool>,
+    /// Distance from the sensor origin down to the tool centre point (peg tip), m.
+    pub tool_length_m: Option<f64>,
 }
 
 /// Raw `[network]` table.
@@ -159,6 +161,7 @@ pub struct SensorConfig {
     force_range_n: f64,
     torque_range_nm: f64,
     tare: bool,
+    tool_length_m: f64,
 }
 
 impl SensorConfig {
@@ -173,6 +176,11 @@ impl SensorConfig {
     /// Whether each insertion subtracts its first (free-space) reading.
     pub fn tare(&self) -> bool {
         self.tare
+    }
+    /// Distance from the sensor origin down (-z) to the tool centre point, m: moments are
+    /// re-expressed about the TCP (see [`crate::pattern`]).
+    pub fn tool_length_m(&self) -> f64 {
+        self.tool_length_m
     }
 }
 
@@ -218,7 +226,7 @@ pub struct InsertionConfig {
 /// Validated teaching procedure settings (section 5.1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TeachConfig {
-    /// Push until |component| / range reaches this.
+    /// Push in primitive steps until |component| / range reaches this.
     pub target_fraction: f64,
     /// Most pushing steps per pattern.
     pub max_push_steps: usize,
@@ -246,7 +254,11 @@ impl Default for NncConfig {
 }
 
 fn check(key: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<f64, ConfigError> {
-    if value.is_finite() && ok { Ok(value) } else { Err(ConfigError::Invalid { key, value: value.to_string(), reason }) }
+    if value.is_finite() && ok {
+        Ok(value)
+    } else {
+        Err(ConfigError::Invalid { key, value: value.to_string(), reason })
+    }
 }
 
 fn check_count(key: &'static str, value: usize, reason: &'static str) -> Result<usize, ConfigError> {
@@ -273,8 +285,8 @@ impl NncConfig {
     }
 
     fn parse(text: &str, origin: &str) -> Result<Self, ConfigError> {
-        let raw: RawConfig =
-            toml::from_str(text).map_err(|e| ConfigError::Parse { origin: origin.to_string(), message: e.to_string() })?;
+        let raw: RawConfig = toml::from_str(text)
+            .map_err(|e| ConfigError::Parse { origin: origin.to_string(), message: e.to_string() })?;
         Self::from_raw(raw)
     }
 
@@ -292,7 +304,9 @@ impl NncConfig {
         )?;
         let t = s.torque_range_nm.unwrap_or(DEFAULT_TORQUE_RANGE_NM);
         let torque_range_nm = check("sensor.torque_range_nm", t, t > 0.0, "must be > 0")?;
-        let sensor = SensorConfig { force_range_n, torque_range_nm, tare: s.tare.unwrap_or(false) };
+        let tool = s.tool_length_m.unwrap_or(DEFAULT_TOOL_LENGTH_M);
+        let tool_length_m = check("sensor.tool_length_m", tool, (0.0..=1.0).contains(&tool), "must be in [0, 1] m")?;
+        let sensor = SensorConfig { force_range_n, torque_range_nm, tare: s.tare.unwrap_or(false), tool_length_m };
 
         let n = &raw.network;
         let unit = |key, v: f64| check(key, v, (0.0..=1.0).contains(&v), "must be in [0, 1]");
@@ -419,9 +433,12 @@ impl NncConfig {
 }
 
 /// Default free-space threshold on F, N-equivalent (see `configs/default.toml`).
-pub const DEFAULT_FREE_SPACE_N: f64 = 0.5;
-/// Default teaching target (fraction of the range).
-pub const DEFAULT_TEACH_FRACTION: f64 = 0.3;
+pub const DEFAULT_FREE_SPACE_N: f64 = 3.3;
+/// Default teaching target (fraction of the range): the first reading in which the constraint
+/// clearly answers a primitive motion (see [`crate::teach`]).
+pub const DEFAULT_TEACH_FRACTION: f64 = 0.05;
+/// Default sensor-to-TCP distance, m: the simulator's 68 mm gripper plus the 32 mm peg.
+pub const DEFAULT_TOOL_LENGTH_M: f64 = 0.1;
 
 #[cfg(test)]
 mod tests {
@@ -512,6 +529,10 @@ mod tests {
     #[test]
     fn rejects_negative_torque_range() {
         assert_eq!(invalid("[sensor]\ntorque_range_nm = -1.0\n"), "sensor.torque_range_nm");
+    }
+    #[test]
+    fn rejects_negative_tool_length() {
+        assert_eq!(invalid("[sensor]\ntool_length_m = -0.1\n"), "sensor.tool_length_m");
     }
     #[test]
     fn rejects_zero_linear_step() {

@@ -80,7 +80,12 @@ impl InsertionRun {
     }
 
     /// The record, with what only the harness knows: the start offset and the ground truth.
-    pub fn into_record(self, offset_mm: [f64; 2], offset_deg: f64, ground_truth: Option<GroundTruth>) -> InsertionRecord {
+    pub fn into_record(
+        self,
+        offset_mm: [f64; 2],
+        offset_deg: f64,
+        ground_truth: Option<GroundTruth>,
+    ) -> InsertionRecord {
         let success = self.success();
         InsertionRecord {
             index: self.meta.index,
@@ -166,7 +171,7 @@ impl Controller {
     fn read<S: ForceSensor>(&self, sensor: &mut S, bias: &Wrench) -> Read {
         match sensor.read_wrench() {
             Ok(raw) => {
-                let wrench = raw - *bias;
+                let wrench = self.scaling.at_tcp(&(raw - *bias));
                 let force = self.scaling.force(&wrench);
                 match self.scaling.pattern(&wrench) {
                     Ok(pattern) => Read::Ok { wrench, force, pattern },
@@ -286,8 +291,7 @@ impl Controller {
                     let t1 = Instant::now();
                     let verdict = selection::classify(&sel, force, f_after, motion, meta.learning);
                     if verdict == Verdict::Learn {
-                        let provenance =
-                            Provenance::Learned { insertion: meta.index, geometry: meta.geometry, step };
+                        let provenance = Provenance::Learned { insertion: meta.index, geometry: meta.geometry, step };
                         let trained = knowledge.learn(pattern, motion, provenance.clone())?;
                         if trained.category.is_some() {
                             trace_step.learned = true;

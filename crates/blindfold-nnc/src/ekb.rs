@@ -195,9 +195,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8], fault: SaveFault) -> Result<(), E
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().ok_or_else(|| {
-        io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "the EKB path has no file name"))
-    })?;
+    let name = path
+        .file_name()
+        .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "the EKB path has no file name")))?;
     let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
     {
         let mut f = std::fs::File::create(&tmp).map_err(io)?;

@@ -118,7 +118,11 @@ impl Pkb {
         }
         for (i, e) in pkb.entries.iter().enumerate() {
             if e.motion != PrimitiveMotion::ALL[i] {
-                return Err(invalid(format!("entry {i} is {}, expected {} (PKB order)", e.motion, PrimitiveMotion::ALL[i])));
+                return Err(invalid(format!(
+                    "entry {i} is {}, expected {} (PKB order)",
+                    e.motion,
+                    PrimitiveMotion::ALL[i]
+                )));
             }
             if let Some(v) = e.pattern.iter().find(|v| !(0.0..=1.0).contains(*v)) {
                 return Err(invalid(format!("entry {} has pattern value {v} outside [0, 1]", e.motion)));

@@ -8,6 +8,17 @@
 //! ([`PatternError::OutOfRange`]), never clipped: a clipped reading would teach the network a
 //! force it did not see.
 //!
+//! # Moments about the tool centre point
+//! The sensor reports moments about its own origin, about 0.1 m above the peg tip. Primitive
+//! rotations turn about the tool centre point (the peg tip, `blindfold-core`), so we re-express
+//! moments about the TCP, `M_tcp = M_sensor + (p_sensor - p_tcp) x F`, with the TCP
+//! `tool_length_m` below the sensor (the tool transform every F/T sensor driver offers). Then a
+//! moment is relieved by the rotation along it, as the sign convention of `ForceSensor` states,
+//! and a lateral contact force does not masquerade as a moment through the gripper's lever arm
+//! (about the sensor origin a 20 N push on the peg reads 2 N m, a third of the torque range, and a
+//! rotation in the hole reads a moment of the *wrong* sign). `tool_length_m = 0` keeps the
+//! sensor's own moments.
+//!
 //! # Weighting forces against moments in F (eq. 2)
 //! Eq. (2) adds squared forces and squared moments, which have different units. We compute F on
 //! the *range-normalised* components and express it in newtons by multiplying by the force range:
@@ -52,13 +63,23 @@ pub enum PatternError {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Scaling {
     ranges: [f64; 6],
+    tool_length_m: f64,
 }
 
 impl Scaling {
     /// Scaling for a sensor with the given (validated) ranges.
     pub fn new(sensor: &SensorConfig) -> Self {
         let (f, m) = (sensor.force_range_n(), sensor.torque_range_nm());
-        Scaling { ranges: [f, f, f, m, m, m] }
+        Scaling { ranges: [f, f, f, m, m, m], tool_length_m: sensor.tool_length_m() }
+    }
+
+    /// The reading re-expressed about the tool centre point (see the module docs).
+    pub fn at_tcp(&self, sensor_wrench: &Wrench) -> Wrench {
+        if self.tool_length_m == 0.0 {
+            *sensor_wrench
+        } else {
+            sensor_wrench.shifted([0.0; 3], [0.0, 0.0, -self.tool_length_m])
+        }
     }
 
     /// The range of each component `[fx .. mz]`, N and N m.
@@ -91,9 +112,16 @@ impl Scaling {
         Ok(p)
     }
 
-    /// The wrench a pattern stands for (the inverse of [`Scaling::pattern`]).
+    /// The wrench (about the TCP) a pattern stands for: the inverse of [`Scaling::pattern`].
     pub fn wrench(&self, p: &Pattern) -> Wrench {
         Wrench::from_components(std::array::from_fn(|i| (p[i] - 0.5) * 2.0 * self.ranges[i]))
+    }
+
+    /// What the sensor reads (moments about its origin) when the controller sees pattern `p`:
+    /// the inverse of [`Scaling::at_tcp`] then [`Scaling::pattern`]. For test doubles.
+    pub fn sensor_wrench(&self, p: &Pattern) -> Wrench {
+        let tcp = self.wrench(p);
+        if self.tool_length_m == 0.0 { tcp } else { tcp.shifted([0.0, 0.0, -self.tool_length_m], [0.0; 3]) }
     }
 
     /// F of eq. (2) in newton-equivalents: `R_f * sqrt(sum (c_i / R_i)^2)` (see the module docs).
@@ -147,6 +175,16 @@ mod tests {
         // A full-range moment counts as a full-range force.
         let m = s.force(&Wrench::new([0.0; 3], [0.0, 0.0, r[5]]));
         assert!((m - r[0]).abs() < 1e-9, "{m}");
+    }
+
+    #[test]
+    fn a_push_at_the_tip_has_no_moment_about_the_tcp() {
+        let s = scaling();
+        // 10 N along +x applied at the tip, 0.1 m below the sensor: about the sensor origin
+        // M = r x F = (0, 0, -0.1) x (10, 0, 0) = (0, -1, 0).
+        let at_sensor = Wrench::new([10.0, 0.0, 0.0], [0.0, -1.0, 0.0]);
+        let tcp = s.at_tcp(&at_sensor);
+        assert!(tcp.my_nm.abs() < 1e-12 && tcp.fx_n == 10.0, "{tcp:?}");
     }
 
     #[test]

@@ -65,7 +65,7 @@ pub fn classify(
         Verdict::InsertionAxis
     } else if force_before < cfg.free_space_threshold_n {
         Verdict::FreeSpace
-    } else if !(force_after < cfg.learning_ratio * force_before) {
+    } else if force_after >= cfg.learning_ratio * force_before {
         Verdict::NotReducedEnough
     } else if !learning {
         Verdict::LearningOff

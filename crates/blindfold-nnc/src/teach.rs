@@ -5,8 +5,7 @@
 //! a rigid object until the component appears, and pair that reading with the primitive motion
 //! that relieves it, which (with the sensor sign convention of `blindfold-core`) moves *along* the
 //! component. Our procedure, each from a fresh trial with the peg centred over the hole
-//! (`TrialSetup` offset 0), pushing in sub-steps of a fifth of the primitive step so the reading
-//! lands near the target instead of overshooting:
+//! (`TrialSetup` offset 0), pushing with primitive motions:
 //!
 //! | pattern | how it is produced | relieving motion |
 //! |---|---|---|
@@ -17,7 +16,13 @@
 //! | `Rz±` | square peg, same depth, rotate ∓ about z: `mz` | Rz± |
 //!
 //! Each push stops at the first reading whose taught component has the relieving sign and reaches
-//! `target_fraction` of its range; the pattern is that reading, scaled.
+//! `target_fraction` of its range (default 0.05: 3.3 N, 0.28 N m, well above noise and grazes);
+//! the pattern is that reading, scaled: what the constraint answers to one primitive motion, which
+//! is what the controller will see during an insertion ("while the arm is in constraint motion,
+//! the F/T pattern will be acquired", section 5.1). Pushing further would make every pattern as
+//! large as the teacher chooses; stopping at the first clear answer makes each pattern's size the
+//! stiffness of its constraint to one step: 20 N for pressing onto the top face, 7 N for a wall
+//! in the hole, 0.5 N m for a twist.
 //!
 //! Two departures from Fig. 6, both forced by physics and documented in the PKB file:
 //! - Fig. 6(d)-(e) rotate the arm *in free space* so the payload's weight gives `mx`, `my`. A
@@ -25,19 +30,15 @@
 //!   a thousandth of the range and buried in the sensor noise (a tared sensor shows only the
 //!   change). We rotate with the peg partly in the hole instead, where the walls resist the
 //!   rotation with a pure couple.
-//! - A lateral push on the peg is felt at the wrist with the lever-arm moment `m = r x f` about the
-//!   sensor origin (`|r|` about 0.1 m): the `X±`/`Y±` patterns carry `my`/`mx` as well as `fx`/`fy`.
-//!   That is what the sensor reads when the component is produced, so it is what the PKB holds.
+//! - Readings are taken about the tool centre point ([`crate::pattern`]), so the lever arm of the
+//!   gripper does not turn a lateral push into a moment. Rotating in the hole still produces a
+//!   lateral force as well as the moment (the walls resist the peg's body swinging sideways); the
+//!   `Rx±`/`Ry±` patterns carry it, as the sensor reads it.
 
 use crate::config::NncConfig;
 use crate::knowledge::{PKB_FORMAT, PKB_SCHEMA_VERSION, Pkb, PkbEntry};
 use crate::pattern::{PatternError, Scaling};
-use blindfold_core::{
-    Axis, CellError, Geometry, PoseIncrement, PrimitiveMotion, Sign, TrialSetup, Workcell, Wrench,
-};
-
-/// Pushes are made in sub-steps of `1 / PUSH_SUBDIVISION` of the primitive step.
-pub const PUSH_SUBDIVISION: usize = 5;
+use blindfold_core::{Axis, CellError, Geometry, PoseIncrement, PrimitiveMotion, Sign, TrialSetup, Workcell, Wrench};
 
 /// Teaching failed.
 #[derive(Debug, thiserror::Error)]
@@ -116,8 +117,10 @@ impl<C: Workcell> Teacher<'_, C> {
         self.cell.begin_trial(&setup).map_err(Self::cell_err(motion, "starting the trial"))
     }
 
+    /// Reads the wrench as the controller uses it: about the TCP.
     fn read(&mut self, motion: PrimitiveMotion, what: &'static str) -> Result<Wrench, TeachError> {
-        self.cell.read_wrench().map_err(Self::cell_err(motion, what))
+        let w = self.cell.read_wrench().map_err(Self::cell_err(motion, what))?;
+        Ok(self.scaling.at_tcp(&w))
     }
 
     /// Moves `n` times by `inc` without expecting contact.
@@ -147,8 +150,8 @@ impl<C: Workcell> Teacher<'_, C> {
         let sign = motion.sign().factor();
         let target = self.cfg.teach().target_fraction;
         let limit = self.cfg.selection().force_limit_n;
-        let inc = push.increment(self.cfg.steps()).scaled(1.0 / PUSH_SUBDIVISION as f64);
-        let budget = self.cfg.teach().max_push_steps * PUSH_SUBDIVISION;
+        let inc = push.increment(self.cfg.steps());
+        let budget = self.cfg.teach().max_push_steps;
         let mut best = 0.0f64;
         for _ in 0..budget {
             self.cell.move_relative(&inc).map_err(Self::cell_err(motion, "pushing"))?;
@@ -214,7 +217,9 @@ impl<C: Workcell> Teacher<'_, C> {
                 self.entry(
                     motion,
                     w,
-                    format!("{geometry} peg {depth_mm:.1} mm below the approach pose in the hole, {what} {push} (Fig. 6)"),
+                    format!(
+                        "{geometry} peg {depth_mm:.1} mm below the approach pose in the hole, {what} {push} (Fig. 6)"
+                    ),
                 )
             }
         }

@@ -1,10 +1,157 @@
-//! `blindfold campaign` (under construction).
+//! `blindfold campaign`: a protocol of insertions; by default the paper's Table 1 on the
+//! simulator, printed beside the paper's numbers.
+
+use super::cell::{CellArgs, open_cell};
+use super::pkb::{load_config, load_pkb};
+use anyhow::Context as _;
+use blindfold_core::paper::TABLE1;
+use blindfold_core::record::{CampaignRecord, InsertionRecord};
+use blindfold_nnc::{CampaignOptions, Protocol, run_campaign};
+use std::path::PathBuf;
+
+/// Which protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ProtocolKind {
+    /// The paper's Table 1: 22 insertions, three geometries, PKB resets as core::paper::TABLE1.
+    Table1,
+    /// Seeded random geometries and offsets up to 2.5 mm, learning on, one knowledge base.
+    Random,
+}
 
 /// Arguments of `blindfold campaign`.
 #[derive(Debug, clap::Args)]
-pub struct CampaignArgs {}
+pub struct CampaignArgs {
+    /// The protocol.
+    #[arg(long, value_enum, default_value_t = ProtocolKind::Table1)]
+    pub protocol: ProtocolKind,
+    /// Number of insertions of the random protocol.
+    #[arg(long, default_value_t = 22)]
+    pub insertions: usize,
+    /// Seed of the run (trial noise; the random protocol's draws).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Persist the EKB here after every insertion (loaded at start when it exists).
+    #[arg(long, value_name = "FILE")]
+    pub ekb: Option<PathBuf>,
+    /// PKB file; the embedded default when absent.
+    #[arg(long, value_name = "FILE")]
+    pub pkb: Option<PathBuf>,
+    /// Controller configuration (TOML).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Write the campaign record (JSON).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Render the report (figures and HTML) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Also print p50/p99 of one controller decision at 12, 1,000 and 100,000 categories.
+    #[arg(long)]
+    pub bench: bool,
+    /// The cell.
+    #[command(flatten)]
+    pub cell: CellArgs,
+}
 
 /// Runs `blindfold campaign`.
-pub fn run(_args: CampaignArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`blindfold campaign` is not written yet")
+pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
+    let cfg = load_config(args.config.as_deref())?;
+    let pkb = load_pkb(args.pkb.as_deref(), &cfg)?;
+    let protocol = match args.protocol {
+        ProtocolKind::Table1 => Protocol::table1(),
+        ProtocolKind::Random => Protocol::random(args.insertions, args.seed),
+    };
+    let mut cell = open_cell(&args.cell)?;
+    let bar = indicatif::ProgressBar::new(protocol.insertions.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} insertions {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(format!("campaign {}", protocol.name));
+    let options = CampaignOptions { seed: args.seed, ekb: args.ekb.clone() };
+    let record = run_campaign(&mut cell, &cfg, &pkb, &protocol, &options, |r| {
+        bar.set_message(format!("#{} {}", r.index, if r.success { "ok" } else { "FAILED" }));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    print_table(&record, args.protocol == ProtocolKind::Table1);
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&record)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(dir) = &args.report {
+        let summary = blindfold_report::render_report(&record, dir)?;
+        println!("report: {}", summary.index.display());
+    }
+    if args.bench {
+        for (n, decisions) in [(12usize, 20_000usize), (1_000, 20_000), (100_000, 2_000)] {
+            println!("decision latency {}", blindfold_nnc::bench::decision_latency(n, decisions, args.seed)?);
+        }
+    }
+    let failed: Vec<usize> = record.insertions.iter().filter(|r| !r.success).map(|r| r.index).collect();
+    if !failed.is_empty() {
+        anyhow::bail!("insertions {failed:?} did not succeed");
+    }
+    Ok(())
+}
+
+fn motions(r: &InsertionRecord) -> String {
+    r.learned_motions.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
+}
+
+fn print_table(record: &CampaignRecord, with_paper: bool) {
+    let paper = |i: usize| if with_paper { TABLE1.get(i) } else { None };
+    println!(
+        "Campaign `{}` (seed {}): ours | paper (Lopez-Juarez & Howarth, Table 1). Time: ours = controller only, ms;",
+        record.protocol, record.seed
+    );
+    println!("paper = s on a 100 MHz Pentium. Alignment = motions other than Z-.");
+    println!(
+        "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>12} {:<4} {:<22} paper comments",
+        "#",
+        "geometry",
+        "offset (mm,mm,deg)",
+        "learn",
+        "new",
+        "align",
+        "total",
+        "time ms|s",
+        "ok",
+        "learned (ours)",
+    );
+    for (i, r) in record.insertions.iter().enumerate() {
+        let p = paper(i);
+        let pair = |ours: usize, theirs: Option<usize>| match theirs {
+            Some(t) => format!("{ours:>3} | {t:<3}"),
+            None => format!("{ours:>3}"),
+        };
+        let time = match p {
+            Some(p) => format!("{:>5.2} | {:<4.2}", r.processing_time_s * 1e3, p.processing_time_s),
+            None => format!("{:>5.2}", r.processing_time_s * 1e3),
+        };
+        println!(
+            "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>12} {:<4} {:<22} {}",
+            r.index,
+            r.geometry.name(),
+            format!("({:.2}, {:.2}, {:.1})", r.offset_mm[0], r.offset_mm[1], r.offset_deg),
+            if r.learning { "ON" } else { "OFF" },
+            pair(r.new_patterns, p.map(|p| p.new_patterns)),
+            pair(r.alignment_motions, p.map(|p| p.alignment_motions)),
+            pair(r.total_motions, p.map(|p| p.total_motions)),
+            time,
+            if r.success { "yes" } else { "NO" },
+            motions(r),
+            p.map(|p| p.comments).unwrap_or(""),
+        );
+    }
+    let total_time: f64 = record.insertions.iter().map(|r| r.processing_time_s).sum();
+    let ok = record.insertions.iter().filter(|r| r.success).count();
+    println!(
+        "{ok}/{} inserted; {} patterns learned; controller time {:.2} ms in total",
+        record.insertions.len(),
+        record.learned.len(),
+        total_time * 1e3
+    );
 }

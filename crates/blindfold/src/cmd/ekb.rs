@@ -1,13 +1,55 @@
-//! `blindfold ekb` (under construction).
+//! `blindfold ekb`: inspect an enhanced knowledge base file.
+
+use blindfold_core::PrimitiveMotion;
+use blindfold_core::record::Provenance;
+use blindfold_nnc::Ekb;
+use std::path::PathBuf;
 
 /// `blindfold ekb` subcommands.
 #[derive(Debug, clap::Subcommand)]
 pub enum EkbCommand {
-    /// Placeholder until this subcommand is written.
-    Todo,
+    /// List the knowledge: counts per motion and every pattern with its provenance.
+    Show {
+        /// The EKB file.
+        file: PathBuf,
+    },
 }
 
 /// Runs `blindfold ekb`.
-pub fn run(_cmd: EkbCommand) -> anyhow::Result<()> {
-    anyhow::bail!("`blindfold ekb` is not written yet")
+pub fn run(cmd: EkbCommand) -> anyhow::Result<()> {
+    match cmd {
+        EkbCommand::Show { file } => {
+            let ekb = Ekb::load(&file)?;
+            let k = &ekb.knowledge;
+            println!(
+                "{}: {} insertions, {} PKB patterns + {} learned, {} ARTa categories",
+                file.display(),
+                ekb.insertions_completed,
+                k.pkb().len(),
+                k.learned().len(),
+                k.categories()
+            );
+            println!("\n{:>5} {:>4} {:>8}", "PM", "PKB", "learned");
+            for m in PrimitiveMotion::ALL {
+                let pkb = k.pkb().iter().filter(|r| r.motion == m).count();
+                let learned = k.learned().iter().filter(|r| r.motion == m).count();
+                println!("{:>5} {:>4} {:>8}", m.name(), pkb, learned);
+            }
+            println!(
+                "\n{:>4} {:>5}  {:>6} {:>6} {:>6} {:>6} {:>6} {:>6}  provenance",
+                "#", "PM", "fx", "fy", "fz", "mx", "my", "mz"
+            );
+            for (i, r) in k.pkb().iter().chain(k.learned()).enumerate() {
+                let p: Vec<String> = r.pattern.iter().map(|v| format!("{:+6.3}", v - 0.5)).collect();
+                let prov = match &r.provenance {
+                    Provenance::Pkb => "PKB".to_string(),
+                    Provenance::Learned { insertion, geometry, step } => {
+                        format!("learned in insertion {insertion} ({geometry}), step {step}")
+                    }
+                };
+                println!("{:>4} {:>5}  {}  {}", i + 1, r.motion.name(), p.join(" "), prov);
+            }
+            Ok(())
+        }
+    }
 }

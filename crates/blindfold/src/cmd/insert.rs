@@ -1,10 +1,167 @@
-//! `blindfold insert` (under construction).
+//! `blindfold insert`: one insertion, with the knowledge from an EKB file or the PKB.
+
+use super::cell::{CellArgs, open_cell};
+use super::pkb::{load_config, load_pkb};
+use anyhow::Context as _;
+use blindfold_core::record::InsertionRecord;
+use blindfold_core::{Geometry, TrialSetup};
+use blindfold_nnc::{Controller, Ekb, InsertionMeta, Knowledge};
+use std::path::{Path, PathBuf};
+
+/// On or off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnOff {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
+}
 
 /// Arguments of `blindfold insert`.
 #[derive(Debug, clap::Args)]
-pub struct InsertArgs {}
+pub struct InsertArgs {
+    /// Peg/hole cross-section: circular, square, radiused-square.
+    #[arg(long, default_value = "circular")]
+    pub geometry: Geometry,
+    /// Start offset of the hole from where the robot believes it is: dx,dy,drz in mm, mm, degrees
+    /// (e.g. `--offset -2.5,-2.5,0`).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_offset, default_value = "0,0,0")]
+    pub offset: [f64; 3],
+    /// On-line learning.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub learning: OnOff,
+    /// EKB file: loaded when it exists (else the PKB), saved after the insertion.
+    #[arg(long, value_name = "FILE")]
+    pub ekb: Option<PathBuf>,
+    /// PKB file; the embedded default when absent.
+    #[arg(long, value_name = "FILE")]
+    pub pkb: Option<PathBuf>,
+    /// Write the per-step trace as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// Write the insertion record as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub json: Option<PathBuf>,
+    /// Controller configuration (TOML).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Seed of the trial (sensor noise).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The cell.
+    #[command(flatten)]
+    pub cell: CellArgs,
+}
+
+fn parse_offset(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> =
+        s.split(',').map(|x| x.trim().parse::<f64>().map_err(|e| format!("`{x}`: {e}"))).collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [dx, dy, drz] if v.iter().all(|x| x.is_finite()) => Ok([*dx, *dy, *drz]),
+        [_, _, _] => Err("offsets must be finite".into()),
+        _ => Err(format!("expected DX,DY,DRZ (mm, mm, degrees), got {} values", v.len())),
+    }
+}
 
 /// Runs `blindfold insert`.
-pub fn run(_args: InsertArgs) -> anyhow::Result<()> {
-    anyhow::bail!("`blindfold insert` is not written yet")
+pub fn run(args: InsertArgs) -> anyhow::Result<()> {
+    let cfg = load_config(args.config.as_deref())?;
+    let pkb = load_pkb(args.pkb.as_deref(), &cfg)?;
+    let (mut knowledge, completed) = match args.ekb.as_deref().map(Ekb::load_if_exists).transpose()?.flatten() {
+        Some(ekb) => (ekb.knowledge, ekb.insertions_completed),
+        None => (Knowledge::from_pkb(&pkb, cfg.network())?, 0),
+    };
+    let mut cell = open_cell(&args.cell)?;
+    let [dx, dy, drz] = args.offset;
+    let setup = TrialSetup {
+        geometry: args.geometry,
+        dx_m: dx * 1e-3,
+        dy_m: dy * 1e-3,
+        drz_rad: drz.to_radians(),
+        seed: args.seed,
+    };
+    cell.begin_trial(&setup).context("setting up the trial")?;
+    let meta = InsertionMeta { index: completed + 1, geometry: args.geometry, learning: args.learning == OnOff::On };
+    let run = Controller::new(cfg).insert(&mut cell, &mut knowledge, &meta)?;
+    let record = run.into_record([dx, dy], drz, cell.ground_truth());
+    if let Some(path) = &args.ekb {
+        Ekb { insertions_completed: completed + 1, knowledge }.save(path)?;
+    }
+    if let Some(path) = &args.trace {
+        write_trace_csv(&record, path)?;
+    }
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&record)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    print_summary(&record);
+    if record.success { Ok(()) } else { anyhow::bail!("the insertion did not succeed: {:?}", record.outcome) }
+}
+
+fn print_summary(r: &InsertionRecord) {
+    let learned: Vec<&str> = r.learned_motions.iter().map(|m| m.name()).collect();
+    println!(
+        "insertion {} ({}, offset {:?} mm, {} deg, learning {})",
+        r.index,
+        r.geometry,
+        r.offset_mm,
+        r.offset_deg,
+        if r.learning { "on" } else { "off" }
+    );
+    println!("  outcome            {:?}", r.outcome);
+    println!("  new patterns       {} {}", r.new_patterns, learned.join(", "));
+    println!("  alignment motions  {}", r.alignment_motions);
+    println!("  total motions      {}", r.total_motions);
+    println!("  processing time    {:.3} ms (controller only)", r.processing_time_s * 1e3);
+    println!("  peak F             {:.2} N", r.peak_force_n);
+    if let Some(gt) = &r.ground_truth {
+        println!("  ground truth       depth {:.2} mm, {:?}", gt.depth_m * 1e3, gt.state);
+    }
+}
+
+/// Writes one CSV row per step.
+pub fn write_trace_csv(r: &InsertionRecord, path: &Path) -> anyhow::Result<()> {
+    let mut w = csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+    w.write_record([
+        "step",
+        "motion",
+        "zone",
+        "learned",
+        "category",
+        "force_before_n",
+        "force_after_n",
+        "fx_n",
+        "fy_n",
+        "fz_n",
+        "mx_nm",
+        "my_nm",
+        "mz_nm",
+        "fx_after_n",
+        "fy_after_n",
+        "fz_after_n",
+        "mx_after_nm",
+        "my_after_nm",
+        "mz_after_nm",
+        "processing_time_us",
+    ])?;
+    for s in &r.trace {
+        let mut row = vec![
+            s.step.to_string(),
+            s.motion.map(|m| m.name().to_string()).unwrap_or_default(),
+            format!("{:?}", s.zone).to_lowercase(),
+            s.learned.to_string(),
+            s.category.map(|c| c.to_string()).unwrap_or_default(),
+            format!("{:.6}", s.force_before),
+            s.force_after.map(|f| format!("{f:.6}")).unwrap_or_default(),
+        ];
+        row.extend(s.wrench_before.components().iter().map(|v| format!("{v:.6}")));
+        match &s.wrench_after {
+            Some(w) => row.extend(w.components().iter().map(|v| format!("{v:.6}"))),
+            None => row.extend(std::iter::repeat_n(String::new(), 6)),
+        }
+        row.push(format!("{:.3}", s.processing_time_s * 1e6));
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    Ok(())
 }

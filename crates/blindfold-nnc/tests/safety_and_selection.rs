@@ -1,0 +1,159 @@
+//! The controller with scripted sensors: the error zone, free space, the insertion axis and the
+//! end condition, without a simulator.
+
+use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
+use blindfold_core::record::{Outcome, Zone};
+use blindfold_core::{CellError, ForceSensor, Geometry, PrimitiveMotion, SplitCell, Wrench};
+use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb};
+
+fn setup() -> (Controller, Knowledge) {
+    let cfg = NncConfig::default();
+    let kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    (Controller::new(cfg), kb)
+}
+
+fn meta() -> InsertionMeta {
+    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true }
+}
+
+#[test]
+fn force_limit_at_the_first_reading_stops_before_any_motion_and_learns_nothing() {
+    let (c, mut kb) = setup();
+    let limit = c.config().selection().force_limit_n;
+    let sensor = ScriptedSensor::new(vec![Wrench::new([0.0, 0.0, limit * 1.01], [0.0; 3])]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(matches!(run.outcome, Outcome::ErrorZone { .. }), "{:?}", run.outcome);
+    assert!(cell.robot.moves.is_empty(), "no motion in the error zone");
+    assert!(run.learned.is_empty() && kb.learned().is_empty());
+    assert_eq!(run.trace.len(), 1);
+    assert_eq!(run.trace[0].zone, Zone::Error);
+}
+
+#[test]
+fn force_limit_after_a_motion_stops_within_that_step_and_learns_nothing() {
+    let (c, mut kb) = setup();
+    let limit = c.config().selection().force_limit_n;
+    // Free space, then a hard contact above F_limit after the first motion.
+    let sensor = ScriptedSensor::new(vec![Wrench::ZERO, Wrench::new([limit, 0.0, 0.0], [0.0; 3])]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(matches!(run.outcome, Outcome::ErrorZone { force, .. } if force >= limit), "{:?}", run.outcome);
+    assert_eq!(cell.robot.moves.len(), 1, "stopped within one step");
+    assert_eq!(run.trace.last().unwrap().zone, Zone::Error);
+    assert!(kb.learned().is_empty());
+}
+
+/// A sensor that saturates after `ok` readings.
+struct SaturatingSensor {
+    ok: usize,
+}
+
+impl ForceSensor for SaturatingSensor {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        if self.ok == 0 {
+            return Err(CellError::Saturated { component: "fz", value: 66.7, range: 66.7 });
+        }
+        self.ok -= 1;
+        Ok(Wrench::ZERO)
+    }
+}
+
+#[test]
+fn saturation_is_the_error_zone_not_a_clipped_reading() {
+    let (c, mut kb) = setup();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: SaturatingSensor { ok: 3 } };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(matches!(run.outcome, Outcome::ErrorZone { .. }), "{:?}", run.outcome);
+    assert_eq!(cell.robot.moves.len(), 3);
+    assert!(kb.learned().is_empty());
+}
+
+#[test]
+fn a_reading_beyond_the_configured_range_is_the_error_zone() {
+    let (c, mut kb) = setup();
+    let r = c.scaling().ranges();
+    let sensor = ScriptedSensor::new(vec![Wrench::ZERO, Wrench::new([0.0; 3], [0.0, 0.0, r[5] * 1.5])]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(matches!(run.outcome, Outcome::ErrorZone { .. }), "{:?}", run.outcome);
+    assert!(kb.learned().is_empty());
+}
+
+#[test]
+fn free_space_all_the_way_is_fifty_z_minus_steps_and_nothing_learned() {
+    let (c, mut kb) = setup();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![]) };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(run.success());
+    assert_eq!(run.total_motions, 50);
+    assert_eq!(run.alignment_motions, 0);
+    assert!(run.trace.iter().all(|s| s.motion == Some(PrimitiveMotion::ZMinus) && !s.learned));
+    assert!(kb.learned().is_empty());
+}
+
+#[test]
+fn a_contact_relieved_by_a_lateral_motion_is_learned_with_provenance() {
+    let (c, mut kb) = setup();
+    // The shipped PKB's X+ pattern as a reading: the network predicts X+; the force then vanishes.
+    let pkb = Pkb::shipped().unwrap();
+    let x_plus = c.scaling().sensor_wrench(&pkb.entries[PrimitiveMotion::XPlus.index()].pattern);
+    let sensor = ScriptedSensor::new(vec![x_plus, Wrench::ZERO]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(run.success());
+    assert_eq!(run.trace[0].motion, Some(PrimitiveMotion::XPlus));
+    assert!(run.trace[0].learned && run.trace[0].zone == Zone::Learning);
+    assert_eq!(run.learned.len(), 1);
+    assert_eq!(kb.learned().len(), 1);
+    match &kb.learned()[0].provenance {
+        blindfold_core::record::Provenance::Learned { insertion, geometry, step } => {
+            assert_eq!((*insertion, *geometry, *step), (1, Geometry::Circular, 0));
+        }
+        p => panic!("{p:?}"),
+    }
+}
+
+#[test]
+fn learning_off_never_learns() {
+    let (c, mut kb) = setup();
+    let pkb = Pkb::shipped().unwrap();
+    let x_plus = c.scaling().sensor_wrench(&pkb.entries[PrimitiveMotion::XPlus.index()].pattern);
+    let sensor = ScriptedSensor::new(vec![x_plus, Wrench::ZERO]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let m = InsertionMeta { learning: false, ..meta() };
+    let run = c.insert(&mut cell, &mut kb, &m).unwrap();
+    assert!(run.success());
+    assert!(run.learned.is_empty() && kb.learned().is_empty());
+}
+
+#[test]
+fn a_z_plus_retreat_that_relieves_the_contact_is_not_learned_and_counts_back() {
+    let (c, mut kb) = setup();
+    let pkb = Pkb::shipped().unwrap();
+    let z_plus = c.scaling().sensor_wrench(&pkb.entries[PrimitiveMotion::ZPlus.index()].pattern);
+    let sensor = ScriptedSensor::new(vec![z_plus, Wrench::ZERO]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert_eq!(run.trace[0].motion, Some(PrimitiveMotion::ZPlus));
+    assert!(!run.trace[0].learned);
+    assert!(kb.learned().is_empty());
+    // Net descent: the Z+ step is made good by one more Z- step.
+    assert!(run.success());
+    assert_eq!(run.total_motions, 52);
+    assert_eq!(run.alignment_motions, 1);
+}
+
+#[test]
+fn the_step_budget_ends_a_run_that_never_gets_there_as_a_failure() {
+    let (c, mut kb) = setup();
+    let pkb = Pkb::shipped().unwrap();
+    let x_plus = c.scaling().sensor_wrench(&pkb.entries[PrimitiveMotion::XPlus.index()].pattern);
+    // The contact never goes away.
+    let sensor = ScriptedSensor::new(vec![x_plus]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(!run.success());
+    assert!(matches!(run.outcome, Outcome::StepBudgetExhausted { budget: 300 }));
+    assert_eq!(run.total_motions, 300);
+}

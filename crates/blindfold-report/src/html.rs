@@ -56,6 +56,7 @@ dl.summary { display: grid; grid-template-columns: max-content auto; gap: 0.2em 
 dl.summary dt { font-weight: bold; } dl.summary dd { margin: 0; }
 nav ul { columns: 3; font-size: 0.9em; }
 .note { font-size: 0.85em; color: #444; }
+.pair { display: flex; gap: 1em; } .pair figure { flex: 1; margin: 0; }
 ";
 
 /// Comment for our insertion in the style of the paper's comments column: the learned motions,
@@ -185,6 +186,38 @@ pub fn table1_html(record: &CampaignRecord) -> String {
     h
 }
 
+/// Insertions 14 (learning on) and 15 (learning off, PKB only) side by side, as the paper's
+/// Figs. 10 and 11 compare them, when the campaign replays Table 1 and has both.
+fn expertise_pair(record: &CampaignRecord, figures: &[FigureEntry]) -> Option<String> {
+    if record.protocol != crate::table::TABLE1_PROTOCOL {
+        return None;
+    }
+    let entry = |index: usize| {
+        let pos = record.insertions.iter().position(|i| i.index == index)?;
+        let stem = crate::Figure::Insertion(pos).file_stem(record);
+        figures.iter().find(|f| f.anchor == stem)
+    };
+    let (on, off) = (entry(14)?, entry(15)?);
+    let mut h = String::from(
+        "<section id=\"expertise\">\n<h2>Expertise test: insertion 14 (learning on) and 15 (learning off) \
+         (cf. Figs. 10 and 11)</h2>\n<p class=\"note\">Same offset; 15 runs on the PKB with learning inhibited \
+         (paper section 7.1).</p>\n<div class=\"pair\">\n",
+    );
+    for f in [on, off] {
+        let _ = writeln!(
+            h,
+            "<figure><a href=\"#{}\"><img src=\"{}\" alt=\"{}\" width=\"{}\" height=\"{}\"></a></figure>",
+            escape_html(&f.anchor),
+            escape_html(&f.svg),
+            escape_html(&f.title),
+            crate::FIGURE_SIZE.0,
+            crate::FIGURE_SIZE.1
+        );
+    }
+    h.push_str("</div>\n</section>\n");
+    Some(h)
+}
+
 /// The whole page.
 pub fn index_html(record: &CampaignRecord, figures: &[FigureEntry]) -> String {
     let mut h = String::new();
@@ -214,6 +247,9 @@ pub fn index_html(record: &CampaignRecord, figures: &[FigureEntry]) -> String {
         record.schema_version
     );
     h.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#table1\">Table 1</a></li>\n");
+    if expertise_pair(record, figures).is_some() {
+        h.push_str("<li><a href=\"#expertise\">Expertise test (insertions 14 and 15)</a></li>\n");
+    }
     for f in figures {
         let _ = writeln!(h, "<li><a href=\"#{}\">{}</a></li>", escape_html(&f.anchor), escape_html(&f.title));
     }
@@ -235,6 +271,9 @@ pub fn index_html(record: &CampaignRecord, figures: &[FigureEntry]) -> String {
         );
     }
     h.push_str(&table1_html(record));
+    if let Some(pair) = expertise_pair(record, figures) {
+        h.push_str(&pair);
+    }
     for f in figures {
         let _ = write!(
             h,

@@ -236,6 +236,23 @@ fn the_page_references_only_files_that_exist() {
 }
 
 #[test]
+fn a_full_table1_report_pairs_insertions_14_and_15() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = render_report(&sample_table1_campaign(), dir.path()).unwrap();
+    let html = std::fs::read_to_string(&summary.index).unwrap();
+    assert!(html.contains("id=\"expertise\""));
+    let section = &html[html.find("id=\"expertise\"").unwrap()..];
+    let section = &section[..section.find("</section>").unwrap()];
+    assert!(section.contains("src=\"insertion-14.svg\"") && section.contains("src=\"insertion-15.svg\""));
+    for r in references(&html) {
+        match r.strip_prefix('#') {
+            Some(anchor) => assert!(html.contains(&format!("id=\"{anchor}\"")), "dangling anchor {r}"),
+            None => assert!(dir.path().join(&r).is_file(), "missing {r}"),
+        }
+    }
+}
+
+#[test]
 fn other_protocols_show_ours_only() {
     let mut record = sample_campaign();
     record.protocol = "sweep".into();
@@ -244,6 +261,7 @@ fn other_protocols_show_ours_only() {
     let html = std::fs::read_to_string(&summary.index).unwrap();
     assert!(!html.contains("class=\"paper\""));
     assert!(!html.contains("<th>paper</th>"));
+    assert!(!html.contains("id=\"expertise\""));
 }
 
 #[test]

@@ -196,8 +196,8 @@ fn serve_calib(l: TcpListener, cal: Calibration, stop: Arc<AtomicBool>, control:
     }
 }
 
-fn raw_counts<W: Workcell>(cell: &Mutex<W>, cal: &Calibration, saturation_status: u32) -> ([i32; 6], u32) {
-    match cell.lock().unwrap_or_else(|p| p.into_inner()).read_wrench() {
+fn raw_counts<W: Workcell>(cell: &mut W, cal: &Calibration, saturation_status: u32) -> ([i32; 6], u32) {
+    match cell.read_wrench() {
         Ok(w) => (cal.to_counts(&w), 0),
         Err(CellError::Saturated { component, value, .. }) => {
             let mut c = [0i32; 6];
@@ -260,7 +260,8 @@ fn stream<W: Workcell + Send>(
                     Command::SetBias => {
                         ctl.stats.biases += 1;
                         drop(ctl);
-                        bias = raw_counts(&cell, &s.calibration, s.saturation_status).0;
+                        let mut c = cell.lock().unwrap_or_else(|p| p.into_inner());
+                        bias = raw_counts(&mut *c, &s.calibration, s.saturation_status).0;
                     }
                 },
             }
@@ -278,7 +279,11 @@ fn stream<W: Workcell + Send>(
         if injection == Injection::Dropout {
             continue;
         }
-        let (raw, mut status) = raw_counts(&cell, &s.calibration, s.saturation_status);
+        // The cell stays locked until the sample is sent: a sample taken before a motion is then
+        // also sent before it, so a client waiting for samples that arrive after a motion
+        // completed gets the world after that motion.
+        let mut world = cell.lock().unwrap_or_else(|p| p.into_inner());
+        let (raw, mut status) = raw_counts(&mut *world, &s.calibration, s.saturation_status);
         if let Injection::Status(st) = injection {
             status |= st;
         }
@@ -297,10 +302,13 @@ fn stream<W: Workcell + Send>(
         let want = if buffered { per_buffered } else { 1 };
         if in_out >= want {
             let _ = socket.send_to(&out[..in_out * RECORD_LEN], to);
+            drop(world);
             let mut ctl = control.lock().unwrap_or_else(|p| p.into_inner());
             ctl.stats.datagrams += 1;
             ctl.stats.records += in_out as u64;
             in_out = 0;
+        } else {
+            drop(world);
         }
         if let Some(r) = remaining.as_mut() {
             *r -= 1;

@@ -59,7 +59,8 @@ pub struct NetFtSettings {
     /// dropped out (timeout) when nothing arrived for this long.
     pub stale_after: Duration,
     /// Samples that must arrive after a `read_wrench` call before it returns (0 = the latest
-    /// sample as it is).
+    /// sample as it is). The default 2 costs two sample periods (2 ms at 1 kHz) and leaves a
+    /// margin for a receiver thread that was slow to pick up a sample already in flight.
     pub fresh_samples: u32,
     /// Time allowed for the calibration query and for the first sample.
     pub start_timeout: Duration,
@@ -78,7 +79,7 @@ impl NetFtSettings {
             calibration: CalibrationSource::Query(SocketAddr::new(sensor.ip(), CALIB_PORT)),
             mode: StreamMode::Realtime,
             stale_after: Duration::from_millis(100),
-            fresh_samples: 1,
+            fresh_samples: 2,
             start_timeout: Duration::from_secs(2),
             range: None,
         }

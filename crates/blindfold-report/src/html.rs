@@ -91,6 +91,22 @@ fn outcome_cell(o: &Outcome) -> String {
     }
 }
 
+/// A duration with its unit: seconds to two decimals, or milliseconds / microseconds when it is
+/// too small for that (a modern controller decides in microseconds; the paper's took seconds).
+pub fn seconds(v: f64) -> String {
+    if !v.is_finite() {
+        return "-".to_string();
+    }
+    let a = v.abs();
+    if a >= 0.1 || a == 0.0 {
+        format!("{v:.2} s")
+    } else if a >= 1e-4 {
+        format!("{:.2} ms", v * 1e3)
+    } else {
+        format!("{:.1} \u{b5}s", v * 1e6)
+    }
+}
+
 fn on_off(b: bool) -> &'static str {
     if b { "ON" } else { "OFF" }
 }
@@ -109,7 +125,7 @@ pub fn table1_html(record: &CampaignRecord) -> String {
         "<table>\n<thead>\n<tr><th rowspan=\"{r}\">Insertion</th><th rowspan=\"{r}\">Geometry</th>\
          <th rowspan=\"{r}\">Offset (&delta;x, &delta;y, &delta;Rz)<br>(mm, mm, &deg;)</th><th{span}>Learning</th>\
          <th{span}>New patterns</th><th{span}>Alignment motions</th><th{span}>Total motions</th>\
-         <th{span}>Process. time (s)</th><th rowspan=\"{r}\">Outcome</th><th{span}>Comments</th></tr>\n",
+         <th{span}>Process. time</th><th rowspan=\"{r}\">Outcome</th><th{span}>Comments</th></tr>\n",
         r = if paired { 2 } else { 1 },
     );
     if paired {
@@ -152,7 +168,7 @@ pub fn table1_html(record: &CampaignRecord) -> String {
         cell(&mut h, on_off(ins.learning), paper.map(|p| on_off(p.learning)));
         for k in 0..4 {
             sums[k] += ours[k];
-            let fmt = |v: f64| if k == 3 { format!("{v:.2}") } else { format!("{v:.0}") };
+            let fmt = |v: f64| if k == 3 { seconds(v) } else { format!("{v:.0}") };
             let t = theirs.map(|t| {
                 paper_sums[k] += t[k];
                 fmt(t[k])
@@ -171,7 +187,7 @@ pub fn table1_html(record: &CampaignRecord) -> String {
         h.push_str("<td></td>");
     }
     for k in 0..4 {
-        let fmt = |v: f64| if k == 3 { format!("{v:.2}") } else { format!("{v:.0}") };
+        let fmt = |v: f64| if k == 3 { seconds(v) } else { format!("{v:.0}") };
         let _ = write!(h, "<td>{}</td>", fmt(sums[k]));
         if paired {
             let _ = write!(h, "<td class=\"paper\">{}</td>", fmt(paper_sums[k]));
@@ -235,7 +251,7 @@ pub fn index_html(record: &CampaignRecord, figures: &[FigureEntry]) -> String {
         h,
         "<dl class=\"summary\">\n<dt>Protocol</dt><dd>{}</dd>\n<dt>Seed</dt><dd>{}</dd>\n\
          <dt>Insertions</dt><dd>{} ({} inserted)</dd>\n<dt>PKB patterns</dt><dd>{}</dd>\n\
-         <dt>Patterns learned</dt><dd>{}</dd>\n<dt>Controller processing time</dt><dd>{:.2} s</dd>\n\
+         <dt>Patterns learned</dt><dd>{}</dd>\n<dt>Controller processing time</dt><dd>{}</dd>\n\
          <dt>Record schema</dt><dd>{}</dd>\n</dl>\n",
         escape_html(&record.protocol),
         record.seed,
@@ -243,7 +259,7 @@ pub fn index_html(record: &CampaignRecord, figures: &[FigureEntry]) -> String {
         successes,
         record.pkb.len(),
         record.learned.len(),
-        time,
+        seconds(time),
         record.schema_version
     );
     h.push_str("<nav><h2>Contents</h2><ul>\n<li><a href=\"#table1\">Table 1</a></li>\n");
@@ -298,6 +314,14 @@ pub fn index_html(record: &CampaignRecord, figures: &[FigureEntry]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn durations_keep_their_significant_digits() {
+        assert_eq!(seconds(5.17), "5.17 s");
+        assert_eq!(seconds(0.0), "0.00 s");
+        assert_eq!(seconds(0.012), "12.00 ms");
+        assert_eq!(seconds(4.1e-5), "41.0 \u{b5}s");
+    }
 
     #[test]
     fn escapes_markup_and_quotes() {

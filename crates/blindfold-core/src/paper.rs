@@ -41,6 +41,8 @@ pub struct PaperInsertion {
     pub comments: &'static str,
 }
 
+// One positional row per Table 1 line keeps the table below readable as the paper prints it.
+#[allow(clippy::too_many_arguments)]
 const fn row(
     index: usize,
     geometry: Geometry,

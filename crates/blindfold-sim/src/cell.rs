@@ -175,6 +175,8 @@ pub struct SimCell {
     bias: [f64; 6],
     tare: [f64; 6],
     summary: ContactSummary,
+    /// The last commanded motion moved the peg less than a tenth of the command.
+    stuck: bool,
     peak_force_n: f64,
     stats: SolverStats,
 }
@@ -216,6 +218,7 @@ impl SimCell {
             bias: [0.0; 6],
             tare: [0.0; 6],
             summary: ContactSummary::default(),
+            stuck: false,
             peak_force_n: 0.0,
             stats: SolverStats::default(),
         };
@@ -451,7 +454,14 @@ impl SimCell {
         if i < 3 { self.config.sensor.force_range_n } else { self.config.sensor.torque_range_nm }
     }
 
-    /// The contact state, derived from the contacts (see [`ContactState`]).
+    /// The contact state, derived from the contacts, never prescribed:
+    /// - `Inserted`: the tip is at least the target depth (3/4 of the peg) below the top face;
+    /// - `Free`: no sample touches;
+    /// - a sample touches the hole wall (or the rounded edge atop it): `TwoPoint` if two wall
+    ///   contacts push against each other (horizontal normals more than 120 degrees apart),
+    ///   `Jammed` if moreover the last commanded motion moved the peg less than a tenth as far
+    ///   (jammed or wedged), else `OnePoint`;
+    /// - otherwise `Chamfer` or `TopFace`, whichever carries the larger normal force.
     fn state(&self) -> ContactState {
         let s = &self.summary;
         let depth = self.depth_m();
@@ -463,7 +473,7 @@ impl SimCell {
         }
         if s.wall > 0 {
             if s.two_point {
-                return if s.wall_sliding == 0 { ContactState::Jammed } else { ContactState::TwoPoint };
+                return if self.stuck { ContactState::Jammed } else { ContactState::TwoPoint };
             }
             return ContactState::OnePoint;
         }
@@ -507,6 +517,40 @@ impl SimCell {
             depth_m: self.depth_m(),
             saturated,
         })
+    }
+}
+
+/// One grid point of [`SimCell::sweep`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SweepPoint {
+    /// Commanded lateral offset of the tip from the hole axis, x, m.
+    pub x_m: f64,
+    /// Commanded lateral offset, y, m.
+    pub y_m: f64,
+    /// What the probe found there.
+    pub probe: ProbeResult,
+}
+
+impl SimCell {
+    /// Probes a square grid of lateral offsets `-range..=range` (step `step_m`, m) at the commanded
+    /// tip depth `depth_m` below the top face, peg aligned (rotation `rz_rad` about the axis):
+    /// the force field a robot feels after a vertical approach to each offset. Row-major, y outer.
+    pub fn sweep(&mut self, depth_m: f64, range_m: f64, step_m: f64, rz_rad: f64) -> Result<Vec<SweepPoint>, SimError> {
+        if !(step_m.is_finite() && step_m > 0.0 && range_m.is_finite() && range_m >= 0.0 && depth_m.is_finite()) {
+            return Err(SimError::InvalidPose(format!(
+                "sweep needs finite depth, range >= 0 and step > 0 (got {depth_m}, {range_m}, {step_m})"
+            )));
+        }
+        let n = (range_m / step_m + 1e-9).floor() as i64;
+        let mut out = Vec::with_capacity(((2 * n + 1) * (2 * n + 1)) as usize);
+        for j in -n..=n {
+            for i in -n..=n {
+                let (x, y) = (i as f64 * step_m, j as f64 * step_m);
+                let pose = Pose { x_m: x, y_m: y, z_m: -depth_m, rx_rad: 0.0, ry_rad: 0.0, rz_rad };
+                out.push(SweepPoint { x_m: x, y_m: y, probe: self.probe(&pose)? });
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -556,7 +600,14 @@ impl Robot for SimCell {
             t: self.target.t + self.rot * t_exec,
             q: UnitQuaternion::from_scaled_axis(self.rot * phi_exec) * self.target.q,
         };
+        let before = self.actual;
         self.advance_to(target);
+        // Did the peg follow? Compare its motion with the command's (rotations weighed at 10 mm).
+        let commanded = t.norm() + 0.01 * phi.norm();
+        if commanded > 1e-9 {
+            let moved = (self.actual.t - before.t).norm() + 0.01 * (self.actual.q * before.q.inverse()).angle();
+            self.stuck = moved < 0.1 * commanded;
+        }
         Ok(())
     }
 }
@@ -619,6 +670,7 @@ impl Workcell for SimCell {
             }
         }
         self.summary = ContactSummary::default();
+        self.stuck = false;
         self.peak_force_n = 0.0;
         let h = self.config.robot.start_height_m;
         self.commanded = BodyPose { t: Vector3::new(0.0, 0.0, h), q: UnitQuaternion::identity() };

@@ -274,8 +274,8 @@ impl Default for SensorConfig {
 impl Default for SolverConfig {
     fn default() -> Self {
         SolverConfig {
-            max_substep_m: 1e-4,
-            max_substep_rad: 0.1f64.to_radians(),
+            max_substep_m: 2.5e-4,
+            max_substep_rad: 0.25f64.to_radians(),
             max_iterations: 40,
             tolerance_n: 1e-4,
         }

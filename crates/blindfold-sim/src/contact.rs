@@ -267,7 +267,9 @@ impl ContactModel {
             let energy_j = 0.5 * f_n * (radius - dist) + e_t;
             let class = self.edge_class[j];
             visit(&Sample {
-                point: e + n * dist,
+                // The tube's centre line: the lever the energy's derivative uses (the surface point
+                // lies along n from it, so the normal force's moment is the same).
+                point: *e,
                 normal: n,
                 f_n,
                 f_t,

@@ -40,6 +40,8 @@ pub(crate) struct Residual {
     pub force: Vector3<f64>,
     pub moment: Vector3<f64>,
     pub stiffness: Matrix6<f64>,
+    /// The contacts' part of `stiffness`.
+    pub contact_stiffness: Matrix6<f64>,
     /// Total potential energy (holder, gravity, contacts), J.
     pub energy_j: f64,
 }
@@ -74,6 +76,7 @@ pub(crate) fn residual(
     let lever_g = axis * holder.com_m;
     let force = ev.force + f_spring + f_gravity;
     let moment = ev.moment + lever_c.cross(&f_spring) + m_spring + lever_g.cross(&f_gravity);
+    let contact_stiffness = ev.stiffness;
     let mut stiffness = ev.stiffness;
     add_point_stiffness(&mut stiffness, &Matrix3::from_diagonal(&holder.k_lin), &lever_c);
     // Geometric term: the spring force's lever turns with the peg, d(l x f)/dphi = [f]x [l]x.
@@ -92,7 +95,7 @@ pub(crate) fn residual(
         + 0.5 * phi.dot(&holder.k_rot.component_mul(&phi))
         + holder.weight_n * (pose.t.z + lever_g.z)
         + ev.energy_j;
-    Residual { force, moment, stiffness, energy_j }
+    Residual { force, moment, stiffness, contact_stiffness, energy_j }
 }
 
 /// Applies the twist `(dt, dphi)` (world frame, rotation about the tip) to `pose`.
@@ -129,14 +132,23 @@ pub(crate) fn solve(
 ) -> Solved {
     let mut pose = *start;
     let mut res = residual(model, holder, &pose, cmd, prev, memory);
+    // Contact stiffness met by a rejected full step: added to the next tangent so Newton sees a
+    // contact that its step would activate (a stiff penalty spring it does not yet touch), instead
+    // of proposing the same overlong step again and crawling towards the contact.
+    let mut lookahead = Matrix6::zeros();
+    // Phase 1 descends the energy (robust far from equilibrium); the friction law's energy is
+    // only consistent with its forces to first order, so once the energy stops decreasing the
+    // solver switches, for good, to decreasing the residual norm (one merit per phase: no cycles).
+    let mut by_energy = true;
     for it in 0..max_iterations {
         if res.converged(tolerance_n) {
             return Solved { pose, converged: true, iterations: it };
         }
         let rhs = Vector6::new(res.force.x, res.force.y, res.force.z, res.moment.x, res.moment.y, res.moment.z);
-        let step = match res.stiffness.cholesky() {
+        let tangent = res.stiffness + lookahead;
+        let step = match tangent.cholesky() {
             Some(c) => c.solve(&rhs),
-            None => match res.stiffness.lu().solve(&rhs) {
+            None => match tangent.lu().solve(&rhs) {
                 Some(s) => s,
                 None => return Solved { pose, converged: false, iterations: it },
             },
@@ -149,24 +161,37 @@ pub(crate) fn solve(
         let mut alpha = 1.0;
         let mut accepted = None;
         let merit0 = res.merit();
-        for _ in 0..30 {
+        let mut rejected_full = None;
+        lookahead = Matrix6::zeros();
+        for k in 0..30 {
             let trial = apply_twist(&pose, &step, alpha);
             let r = residual(model, holder, &trial, cmd, prev, memory);
-            // Armijo on the energy; or, once the energy differences drown in rounding near the
-            // solution, a decrease of the residual itself.
-            let armijo = r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0);
-            let residual_drop = r.merit() < (1.0 - 1e-4 * alpha) * merit0;
-            if r.energy_j.is_finite() && (armijo || residual_drop) {
+            let ok = if by_energy {
+                r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0)
+            } else {
+                r.merit() < (1.0 - 1e-4 * alpha) * merit0
+            };
+            if r.energy_j.is_finite() && ok {
                 accepted = Some((trial, r));
                 break;
             }
+            if k == 0 {
+                rejected_full = Some(r.contact_stiffness);
+            }
             alpha *= 0.5;
+        }
+        // Only when the step had to be cut hard (a stiff contact in its way).
+        if alpha < 1.0 / 16.0 {
+            if let Some(k) = rejected_full {
+                lookahead = k;
+            }
         }
         match accepted {
             Some((p, r)) => {
                 pose = p;
                 res = r;
             }
+            None if by_energy => by_energy = false,
             None => return Solved { pose, converged: res.converged(tolerance_n), iterations: it },
         }
     }

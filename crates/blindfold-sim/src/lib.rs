@@ -44,7 +44,7 @@ pub mod hole;
 pub mod peg;
 pub mod shape;
 
-pub use cell::{ContactSummary, Pose, ProbeResult, SimCell, SimError, SolverStats};
+pub use cell::{ContactSummary, Pose, ProbeResult, SimCell, SimError, SolverStats, SweepPoint};
 pub use config::{
     ContactConfig, HolderConfig, InvalidConfig, PartsConfig, RobotConfig, SamplingConfig, SensorConfig, SimConfig,
     SolverConfig,

@@ -1,13 +1,182 @@
-//! `blindfold sim` (under construction).
+//! `blindfold sim`: look at the simulator's force field. Thin glue over `blindfold_sim`:
+//! `probe` one pose, `sweep` a grid of lateral offsets to CSV.
+//!
+//! Poses are given the way robot people write them: millimetres and degrees, relative to the hole
+//! centre on the top face (z up, so a tip 2 mm inside the hole has z = -2). Readings are noise-free
+//! unless `--noise` is given; the sensor is tared in free space, as before a real insertion.
+
+use anyhow::Context as _;
+use blindfold_core::Geometry;
+use blindfold_sim::{Pose, ProbeResult, SensorConfig, SimCell, SimConfig};
+use std::io::Write as _;
+use std::path::PathBuf;
 
 /// `blindfold sim` subcommands.
 #[derive(Debug, clap::Subcommand)]
 pub enum SimCommand {
-    /// Placeholder until this subcommand is written.
-    Todo,
+    /// Print the wrench and contact state with the peg tip commanded to one pose.
+    Probe(ProbeArgs),
+    /// Write a CSV of the wrench over a grid of lateral offsets at one depth.
+    Sweep(SweepArgs),
+}
+
+/// Arguments of `blindfold sim probe`.
+#[derive(Debug, clap::Args)]
+pub struct ProbeArgs {
+    /// Peg/hole cross-section: circular, square, radiused-square.
+    #[arg(long, default_value = "circular")]
+    pub geometry: Geometry,
+    /// Commanded pose of the peg tip relative to the hole centre on the top face:
+    /// X,Y,Z,RX,RY,RZ in mm and degrees (rotation vector), e.g. `--pose -1,0,-2,0,0,0`.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pose)]
+    pub pose: [f64; 6],
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Add the sensor's noise (default configuration, seed 0).
+    #[arg(long)]
+    pub noise: bool,
+    /// Simulator configuration (TOML, `blindfold_sim::SimConfig`).
+    #[arg(long = "sim-config", value_name = "FILE.toml")]
+    pub sim_config: Option<PathBuf>,
+}
+
+/// Arguments of `blindfold sim sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Peg/hole cross-section: circular, square, radiused-square.
+    #[arg(long, default_value = "circular")]
+    pub geometry: Geometry,
+    /// Commanded depth of the tip below the top face, mm (e.g. 3 = 3 mm down, in the chamfer).
+    #[arg(long = "depth-mm", allow_hyphen_values = true)]
+    pub depth_mm: f64,
+    /// Half width of the square grid of lateral offsets, mm.
+    #[arg(long = "range-mm", default_value_t = 3.0)]
+    pub range_mm: f64,
+    /// Grid spacing, mm.
+    #[arg(long = "step-mm", default_value_t = 0.5)]
+    pub step_mm: f64,
+    /// Orientation error about the peg axis, degrees.
+    #[arg(long = "rz-deg", allow_hyphen_values = true, default_value_t = 0.0)]
+    pub rz_deg: f64,
+    /// Add the sensor's noise.
+    #[arg(long)]
+    pub noise: bool,
+    /// Output CSV file; standard output when absent.
+    #[arg(long, value_name = "FILE.csv")]
+    pub output: Option<PathBuf>,
+    /// Simulator configuration (TOML, `blindfold_sim::SimConfig`).
+    #[arg(long = "sim-config", value_name = "FILE.toml")]
+    pub sim_config: Option<PathBuf>,
+}
+
+fn parse_pose(s: &str) -> Result<[f64; 6], String> {
+    let v: Vec<f64> =
+        s.split(',').map(|x| x.trim().parse::<f64>().map_err(|e| format!("`{x}`: {e}"))).collect::<Result<_, _>>()?;
+    let n = v.len();
+    v.try_into().map_err(|_| format!("expected 6 comma-separated numbers X,Y,Z,RX,RY,RZ (mm, degrees), got {n}"))
+}
+
+fn config(path: &Option<PathBuf>, noise: bool) -> anyhow::Result<SimConfig> {
+    let mut config: SimConfig = match path {
+        None => SimConfig::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading the simulator configuration {}", p.display()))?;
+            toml::from_str(&text).with_context(|| format!("simulator configuration {}", p.display()))?
+        }
+    };
+    if !noise {
+        config.sensor = SensorConfig { noise_std_n: 0.0, noise_std_nm: 0.0, ..config.sensor };
+    }
+    Ok(config)
+}
+
+fn open(config: SimConfig, geometry: Geometry) -> anyhow::Result<SimCell> {
+    use blindfold_core::{TrialSetup, Workcell as _};
+    let mut cell = SimCell::new(config).context("starting the simulator")?;
+    cell.begin_trial(&TrialSetup { geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed: 0 })?;
+    Ok(cell)
 }
 
 /// Runs `blindfold sim`.
-pub fn run(_cmd: SimCommand) -> anyhow::Result<()> {
-    anyhow::bail!("`blindfold sim` is not written yet")
+pub fn run(cmd: SimCommand) -> anyhow::Result<()> {
+    match cmd {
+        SimCommand::Probe(a) => probe(a),
+        SimCommand::Sweep(a) => sweep(a),
+    }
+}
+
+fn probe(a: ProbeArgs) -> anyhow::Result<()> {
+    let mut cell = open(config(&a.sim_config, a.noise)?, a.geometry)?;
+    let p = a.pose;
+    let pose = Pose {
+        x_m: p[0] * 1e-3,
+        y_m: p[1] * 1e-3,
+        z_m: p[2] * 1e-3,
+        rx_rad: p[3].to_radians(),
+        ry_rad: p[4].to_radians(),
+        rz_rad: p[5].to_radians(),
+    };
+    let r: ProbeResult = cell.probe(&pose)?;
+    if a.json {
+        let out = serde_json::json!({
+            "wrench": r.wrench,
+            "state": r.state,
+            "depth_mm": r.depth_m * 1e3,
+        });
+        println!("{out}");
+    } else {
+        let w = r.wrench;
+        println!("state     {}", serde_json::to_value(r.state)?.as_str().unwrap_or("?"));
+        println!("depth     {:.4} mm", r.depth_m * 1e3);
+        println!("force     fx {:9.4}  fy {:9.4}  fz {:9.4}  N", w.fx_n, w.fy_n, w.fz_n);
+        println!("moment    mx {:9.5}  my {:9.5}  mz {:9.5}  N m (about the sensor origin)", w.mx_nm, w.my_nm, w.mz_nm);
+        if let Some(c) = r.saturated {
+            println!("warning   {c} is beyond the sensor's range: a real sensor would report saturation");
+        }
+    }
+    Ok(())
+}
+
+fn sweep(a: SweepArgs) -> anyhow::Result<()> {
+    let mut cell = open(config(&a.sim_config, a.noise)?, a.geometry)?;
+    let points = cell.sweep(a.depth_mm * 1e-3, a.range_mm * 1e-3, a.step_mm * 1e-3, a.rz_deg.to_radians())?;
+    let sink: Box<dyn std::io::Write> = match &a.output {
+        Some(path) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
+        )),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut w = csv::Writer::from_writer(sink);
+    w.write_record([
+        "x_mm",
+        "y_mm",
+        "fx_n",
+        "fy_n",
+        "fz_n",
+        "mx_nm",
+        "my_nm",
+        "mz_nm",
+        "state",
+        "depth_mm",
+        "saturated",
+    ])?;
+    for p in &points {
+        let r = &p.probe;
+        let c = r.wrench.components();
+        let state = serde_json::to_value(r.state)?.as_str().unwrap_or("?").to_string();
+        let mut row: Vec<String> = vec![format!("{:.4}", p.x_m * 1e3), format!("{:.4}", p.y_m * 1e3)];
+        row.extend(c.iter().map(|v| format!("{v:.6}")));
+        row.push(state);
+        row.push(format!("{:.4}", r.depth_m * 1e3));
+        row.push(r.saturated.unwrap_or("").to_string());
+        w.write_record(&row)?;
+    }
+    w.flush()?;
+    if let Some(path) = &a.output {
+        eprintln!("wrote {} grid points to {}", points.len(), path.display());
+    }
+    let _ = std::io::stderr().flush();
+    Ok(())
 }

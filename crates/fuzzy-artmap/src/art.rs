@@ -69,7 +69,8 @@ pub(crate) struct Learned {
 struct Scratch {
     /// `s_j = |I ∧ w_j|`, computed once per category and input and reused for choice (eq. 2) and match (eq. 7).
     s: Vec<f64>,
-    /// `T_j`; a reset category is marked with [`RESET`].
+    /// Approximate `T_j` (`s_j / (alpha + |w_j|)` by a multiplication, see `kernel`); a reset category is marked
+    /// with [`RESET`]. The search order itself always uses the exact `T_j`.
     t: Vec<f64>,
 }
 
@@ -109,10 +110,17 @@ pub struct FuzzyArt {
     weights: Vec<f64>,
     /// Patterns absorbed by each category (presentations in which it resonated and learned).
     counts: Vec<u64>,
-    /// Column-major mirror of `weights` (`cols[k][j]`), the layout the SIMD kernel reads. Derived.
-    cols: Vec<Vec<f64>>,
-    /// `alpha + |w_j|`, the denominator of eq. 2, computed once when `w_j` changes. Derived.
+    /// Column-major mirror of `weights`, one flat allocation: component `k` of category `j` is
+    /// `cols[k * stride + j]`; the layout the SIMD kernel reads. Categories `len()..denom.len()` are padding
+    /// (`w = 0`), see `kernel`. Derived.
+    cols: Vec<f64>,
+    /// Capacity of each column of `cols`, a multiple of `kernel::LANES`, doubled when full (amortised O(1) commit).
+    stride: usize,
+    /// `alpha + |w_j|`, the denominator of eq. 2, computed once when `w_j` changes (1 for padding), padded to a
+    /// multiple of `kernel::LANES`. Derived.
     denom: Vec<f64>,
+    /// `1 / denom[j]`, for the cheap approximate choice that filters which `T_j` need the exact division. Derived.
+    recip: Vec<f64>,
     scratch: Scratch,
 }
 
@@ -141,8 +149,10 @@ impl FuzzyArt {
             dim,
             weights: Vec::new(),
             counts: Vec::new(),
-            cols: vec![Vec::new(); 2 * dim],
+            cols: Vec::new(),
+            stride: 0,
             denom: Vec::new(),
+            recip: Vec::new(),
             scratch: Scratch::default(),
         })
     }
@@ -159,12 +169,12 @@ impl FuzzyArt {
 
     /// Number of committed categories.
     pub fn len(&self) -> usize {
-        self.denom.len()
+        self.counts.len()
     }
 
     /// Whether no category is committed yet.
     pub fn is_empty(&self) -> bool {
-        self.denom.is_empty()
+        self.counts.is_empty()
     }
 
     /// Complement-coded weight `w_j` (`2M` values): the first `M` are the hyperbox's lower corner `u_j`, the last
@@ -254,7 +264,8 @@ impl FuzzyArt {
     }
 
     pub(crate) fn choose_unchecked(&self, a: &[f64]) -> Option<Choice> {
-        kernel::best(&self.cols, &self.denom, a).map(|(category, choice)| Choice { category, choice })
+        kernel::best(&self.cols, self.stride, &self.denom, &self.recip, a)
+            .map(|(category, choice)| Choice { category, choice })
     }
 
     /// `T_u = |I ∧ 1| / (alpha + |1|) = M / (alpha + 2M)`: the choice of the uncommitted node (eq. 17).
@@ -280,8 +291,8 @@ impl FuzzyArt {
             SearchRule::Exhaustive => 0.0,
         };
         let Scratch { s, t } = &mut self.scratch;
-        // |I ∧ w_j| once per category (reused for eq. 2 and eq. 7), T_j for all j (eq. 2).
-        kernel::scores(&self.cols, &self.denom, a, &mut s[..n], &mut t[..n]);
+        // |I ∧ w_j| once per category (reused for eq. 2 and eq. 7), the first choice J = argmax T_j (eq. 2).
+        let mut next = kernel::scores(&self.cols, self.stride, &self.denom, &self.recip, a, s, t);
         let mut rho = self.params.rho();
         let (mut vigilance_resets, mut mt_resets) = (0u32, 0u32);
         loop {
@@ -289,15 +300,11 @@ impl FuzzyArt {
                 // No node, committed (match <= 1) or not (match = 1), can pass eq. 7 any more.
                 return Search::Overflow { rho, vigilance_resets, mt_resets };
             }
-            // Next candidate: the largest live T_j, ties to the lowest index.
-            let (mut j, mut tj) = (usize::MAX, RESET);
-            for (i, &ti) in t[..n].iter().enumerate() {
-                if ti > tj {
-                    tj = ti;
-                    j = i;
-                }
-            }
-            if j == usize::MAX || tj < floor {
+            // Candidate: the largest live T_j, ties to the lowest index (the first one came with the scores).
+            let Some((j, tj)) = next else {
+                return Search::Resonance { category: None, vigilance_resets, mt_resets };
+            };
+            if tj < floor {
                 // The uncommitted node wins the competition; its match |I ∧ 1| / |I| = 1 >= rho.
                 return Search::Resonance { category: None, vigilance_resets, mt_resets };
             }
@@ -305,6 +312,7 @@ impl FuzzyArt {
             if match_j < rho {
                 t[j] = RESET;
                 vigilance_resets += 1;
+                next = kernel::next_best(&s[..n], &t[..n], &self.denom);
                 continue;
             }
             if accept(j) {
@@ -314,6 +322,7 @@ impl FuzzyArt {
             t[j] = RESET;
             mt_resets += 1;
             rho = match_j + mt.map_or(0.0, |mt| mt.epsilon());
+            next = kernel::next_best(&s[..n], &t[..n], &self.denom);
         }
     }
 
@@ -327,16 +336,18 @@ impl FuzzyArt {
         match category {
             None => {
                 let j = self.len();
+                if j == self.denom.len() {
+                    self.add_padding_chunk();
+                }
                 for k in 0..width {
                     let v = comp(k);
                     self.weights.push(v);
-                    self.cols[k].push(v);
+                    self.cols[k * self.stride + j] = v;
                 }
-                let norm = l1(self.weights(j));
-                self.denom.push(self.params.alpha() + norm);
+                let d = self.params.alpha() + l1(self.weights(j));
+                self.denom[j] = d;
+                self.recip[j] = 1.0 / d;
                 self.counts.push(1);
-                self.scratch.s.push(0.0);
-                self.scratch.t.push(0.0);
                 Learned { category: j, newly_committed: true, changed: true }
             }
             Some(j) => {
@@ -354,11 +365,13 @@ impl FuzzyArt {
                     if new != old {
                         changed = true;
                         self.weights[j * width + k] = new;
-                        self.cols[k][j] = new;
+                        self.cols[k * self.stride + j] = new;
                     }
                 }
                 if changed {
-                    self.denom[j] = self.params.alpha() + l1(self.weights(j));
+                    let d = self.params.alpha() + l1(self.weights(j));
+                    self.denom[j] = d;
+                    self.recip[j] = 1.0 / d;
                 }
                 self.counts[j] += 1;
                 Learned { category: j, newly_committed: false, changed }
@@ -376,12 +389,42 @@ impl FuzzyArt {
         crate::persist::from_json(crate::persist::Kind::FuzzyArt, s)
     }
 
+    /// Appends `kernel::LANES` padding categories (`w = 0`, denominator 1: `T = 0`, never chosen) to the mirror,
+    /// doubling the column capacity when it is full.
+    fn add_padding_chunk(&mut self) {
+        let width = 2 * self.dim;
+        let padded = self.denom.len() + kernel::LANES;
+        if padded > self.stride {
+            let stride = (2 * self.stride).max(kernel::LANES);
+            let mut cols = vec![0.0; width * stride];
+            for k in 0..width {
+                cols[k * stride..][..self.stride].copy_from_slice(&self.cols[k * self.stride..][..self.stride]);
+            }
+            self.cols = cols;
+            self.stride = stride;
+        }
+        self.denom.resize(padded, 1.0);
+        self.recip.resize(padded, 1.0);
+        self.scratch.s.resize(padded, 0.0);
+        self.scratch.t.resize(padded, 0.0);
+    }
+
+    /// Rebuilds the mirror, denominators and scratch from `weights` with the arithmetic of training.
     fn rebuild_derived(&mut self) {
         let width = 2 * self.dim;
         let n = self.weights.len() / width;
-        self.cols = (0..width).map(|k| (0..n).map(|j| self.weights[j * width + k]).collect()).collect();
+        let padded = n.div_ceil(kernel::LANES) * kernel::LANES;
+        self.stride = padded;
+        self.cols = vec![0.0; width * padded];
+        for j in 0..n {
+            for k in 0..width {
+                self.cols[k * padded + j] = self.weights[j * width + k];
+            }
+        }
         self.denom = (0..n).map(|j| self.params.alpha() + l1(self.weights(j))).collect();
-        self.scratch = Scratch { s: vec![0.0; n], t: vec![0.0; n] };
+        self.denom.resize(padded, 1.0);
+        self.recip = self.denom.iter().map(|d| 1.0 / d).collect();
+        self.scratch = Scratch { s: vec![0.0; padded], t: vec![0.0; padded] };
     }
 }
 
@@ -589,7 +632,7 @@ mod tests {
 
     #[test]
     #[allow(clippy::needless_range_loop)]
-    fn kernel_paths_agree_bitwise() {
+    fn kernel_paths_agree_bitwise_with_the_textbook_formula() {
         let params = FuzzyArtParams { alpha: 0.001, beta: 1.0, rho: 0.97, search: SearchRule::Paper }.check().unwrap();
         let mut a = FuzzyArt::new(params, 3).unwrap();
         let mut x = 0.123_f64;
@@ -601,29 +644,43 @@ mod tests {
             let v = [next(), next(), next()];
             a.train_one(&v).unwrap();
         }
-        assert!(a.len() > 2 * kernel::LANES + 3, "need chunks and a tail: {}", a.len());
         let n = a.len();
-        for _ in 0..50 {
-            let v = [next(), next(), next()];
-            assert_eq!(kernel::best(&a.cols, &a.denom, &v), kernel::best_baseline(&a.cols, &a.denom, &v));
-            let (mut s1, mut t1, mut s2, mut t2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            kernel::scores(&a.cols, &a.denom, &v, &mut s1, &mut t1);
-            kernel::scores_baseline(&a.cols, &a.denom, &v, &mut s2, &mut t2);
-            assert_eq!((&s1, &t1), (&s2, &t2));
-            // And against the textbook formula on the row-major weights.
-            let (j, t) = kernel::best(&a.cols, &a.denom, &v).unwrap();
+        assert!(n > 2 * kernel::LANES && n % kernel::LANES != 0, "need chunks and padding: {n}");
+        // Exact ties in T (a duplicate category) must go to the lowest index in every path.
+        let dup: Vec<f64> = a.weights(n - 1).to_vec();
+        a.weights.extend_from_slice(&dup);
+        a.counts.push(1);
+        a.rebuild_derived();
+        let n = a.len();
+        for probe in 0..80 {
+            let v = if probe == 0 {
+                let w = a.weights(n - 1);
+                [w[0], w[1], w[2]]
+            } else {
+                [next(), next(), next()]
+            };
+            let dispatched = kernel::best(&a.cols, a.stride, &a.denom, &a.recip, &v);
+            assert_eq!(dispatched, kernel::best_baseline(&a.cols, a.stride, &a.denom, &a.recip, &v));
+            let (mut s1, mut t1) = (vec![0.0; a.denom.len()], vec![0.0; a.denom.len()]);
+            let stored = kernel::scores(&a.cols, a.stride, &a.denom, &a.recip, &v, &mut s1, &mut t1);
+            assert_eq!(stored, dispatched);
+            assert_eq!(kernel::next_best(&s1[..n], &t1[..n], &a.denom[..n]), dispatched);
+            // The textbook formula on the row-major weights, dividing for every category.
             let mut best = (0, f64::NEG_INFINITY);
             for i in 0..n {
                 let w = a.weights(i);
                 let i_vec = [v[0], v[1], v[2], 1.0 - v[0], 1.0 - v[1], 1.0 - v[2]];
                 let meet = i_vec.iter().zip(w).fold(0.0, |s, (x, w)| s + x.min(*w));
+                assert_eq!(meet, s1[i]);
                 let ti = meet / (0.001 + l1(w));
-                assert_eq!(ti, t1[i]);
                 if ti > best.1 {
                     best = (i, ti);
                 }
             }
-            assert_eq!((j, t), best);
+            assert_eq!(dispatched, Some(best));
+            if probe == 0 {
+                assert_eq!(best.0, n - 2, "tie between the duplicates goes to the lower index");
+            }
         }
     }
 }

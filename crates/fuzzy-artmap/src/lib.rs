@@ -51,18 +51,33 @@
 //! a larger box of another class has match `|w_J| / M < 1` and gets a category of its own.
 //!
 //! **Memory layout.** Each module keeps its weights twice: row-major (`weights(j)` is one contiguous slice, what
-//! persistence and introspection use) and column-major, a structure of arrays `cols[k][j]`, plus the precomputed
-//! denominators `alpha + |w_j|`. The choice of every category for one input is then a loop over categories in
-//! chunks of 8 lanes, each lane doing `2M` branch-free min/add and one divide, which the compiler vectorises
-//! (AVX2 when the CPU has it, detected at run time, else SSE2; both give bit-identical results because each
-//! category's sum is always taken in the same order with IEEE operations and no fused multiply-add).
+//! persistence and introspection use) and column-major, a structure of arrays in one flat allocation
+//! (`cols[k * stride + j]`), padded to a multiple of 8 categories with dummies that can never win, plus the
+//! precomputed denominators `alpha + |w_j|` (eq. 2) and their reciprocals. The choice of every category for one
+//! input is then a loop over chunks of 8 categories, each lane doing `2M` branch-free min/add, unrolled for
+//! `M <= 8`, which the compiler vectorises (AVX2 when the CPU has it, detected at run time, else SSE2).
 //! `|I ∧ w_j|` is computed once per category and input and reused for the choice (eq. 2) and the match (eq. 7).
-//! The complement-coded input is never materialised. Storage is `f64`: the same type as the inputs, so a saved
-//! and loaded model is bit-identical without any conversion argument.
+//! The complement-coded input is never materialised.
 //!
-//! **No allocation per input.** Prediction (`predict_category`, [`SimplifiedArtmap::predict`],
-//! [`FuzzyArt::choose`]) takes `&self` and streams an argmax without any buffer. Training reuses per-module
-//! scratch buffers; memory only grows when a category is committed.
+//! **Exact choice, cheap.** Division is the slowest operation of the loop, so each lane first computes the
+//! approximate `s_j * (1 / (alpha + |w_j|))`, and the exact `T_j = s_j / (alpha + |w_j|)` is only evaluated for
+//! chunks holding a category that could beat or tie the best exact `T` so far (the approximation is within
+//! 3 ulp, the filter margin is 1e-14 relative). The winner, the search order and every tie are therefore exactly
+//! those of eq. 2 evaluated by division, whatever the instruction set: all paths sum each category's terms in
+//! the same order with IEEE operations and no fused multiply-add.
+//!
+//! **Storage is `f64`**, the type of the inputs, so a saved and loaded model is bit-identical with no conversion
+//! argument (JSON floats are written shortest-round-trip and parsed with serde_json's `float_roundtrip`).
+//!
+//! **No allocation per input.** Prediction ([`FuzzyArtmap::predict_category`], [`SimplifiedArtmap::predict`],
+//! [`FuzzyArt::choose`]) takes `&self` and streams an argmax without any buffer, so one model can serve several
+//! threads. Training reuses per-module scratch buffers; memory only grows when a category is committed (the
+//! column capacity doubles, amortised O(1)). [`FuzzyArtmap::predict`] allocates only the returned prototype.
+//!
+//! **Paper search rule, fast.** Under [`SearchRule::Paper`] a committed category with `T_j < T_u` is never
+//! searched: the search stops at the first candidate below `T_u` and commits the uncommitted node. The first
+//! candidate comes out of the same pass that computes the `|I ∧ w_j|`; only after a reset is the stored vector
+//! scanned again.
 //!
 //! **Test mode.** Prediction picks `argmax_j T_j` over committed ARTa categories without a vigilance test (as the
 //! paper's test mode), and returns [`ArtmapError::Untrained`] when none is committed, never a sentinel index.

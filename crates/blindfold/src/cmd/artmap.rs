@@ -1,13 +1,411 @@
-//! `blindfold artmap` (under construction).
+//! `blindfold artmap`: a simplified Fuzzy ARTMAP on your own CSV data (fit, predict) and the circle-in-the-square
+//! benchmark. Glue only: CSV parsing, printing and atomic file writes here; the algorithm, the benchmark data and
+//! the timing loop live in the `fuzzy-artmap` crate.
+//!
+//! CSV format: a header row, then one row per sample; every column but the last is a feature in [0, 1], the last
+//! is an integer class label. Values are never rescaled or clipped: a value outside [0, 1] is an error naming its
+//! line and column.
+
+use anyhow::{Context as _, bail};
+use fuzzy_artmap::{
+    Epochs, FuzzyArtParams, MatchTracking, OverflowPolicy, SearchRule, SimplifiedArtmap, SimplifiedArtmapParams,
+    benchmark,
+};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Default match-tracking `epsilon` for MT+ (and `-DEFAULT_EPSILON` for MT-): small enough that two points of
+/// different classes are only confused when closer than about `M * 0.001` in L1, large enough to stay far above
+/// rounding noise.
+pub const DEFAULT_EPSILON: f64 = 0.001;
 
 /// `blindfold artmap` subcommands.
 #[derive(Debug, clap::Subcommand)]
 pub enum ArtmapCommand {
-    /// Placeholder until this subcommand is written.
-    Todo,
+    /// Train a simplified ARTMAP on a labelled CSV (in file order) and save the model as JSON.
+    Fit(FitArgs),
+    /// Predict the label of every row of a CSV with a saved model.
+    Predict(PredictArgs),
+    /// Circle-in-the-square benchmark (seeded) at N = 1k, 10k, 100k: accuracy, categories, timings.
+    Bench(BenchArgs),
+}
+
+/// Match-tracking variant on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MtArg {
+    /// MT+ (the 1992 paper): rho_a <- match + epsilon, epsilon > 0.
+    #[value(name = "mt+")]
+    Plus,
+    /// MT- (Boston University code): epsilon < 0.
+    #[value(name = "mt-")]
+    Minus,
+    /// MT0: rho_a <- match.
+    #[value(name = "mt0")]
+    Zero,
+}
+
+/// Search rule on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SearchArg {
+    /// The paper's rule: the uncommitted node competes; categories with T_j < T_u are never searched.
+    Paper,
+    /// Search every committed category before committing a new one.
+    Exhaustive,
+}
+
+/// Arguments of `blindfold artmap fit`.
+#[derive(Debug, clap::Args)]
+pub struct FitArgs {
+    /// Training data: header row, features in [0, 1], integer label in the last column.
+    #[arg(long, value_name = "TRAIN.csv")]
+    pub train: PathBuf,
+    /// Where to write the model (JSON, written atomically).
+    #[arg(long, value_name = "MODEL.json")]
+    pub model: PathBuf,
+    /// Baseline ARTa vigilance rho_a_bar in [0, 1].
+    #[arg(long, default_value_t = 0.0, value_name = "R")]
+    pub rho_a_bar: f64,
+    /// Choice parameter alpha > 0.
+    #[arg(long, default_value_t = 0.001, value_name = "A")]
+    pub alpha: f64,
+    /// Learning rate beta in (0, 1] (1 = fast learning).
+    #[arg(long, default_value_t = 1.0, value_name = "B")]
+    pub beta: f64,
+    /// Match-tracking epsilon [default: 0.001 for mt+, -0.001 for mt-; not allowed with mt0].
+    #[arg(long, value_name = "E", allow_negative_numbers = true)]
+    pub epsilon: Option<f64>,
+    /// Match-tracking variant.
+    #[arg(long, value_enum, default_value = "mt+")]
+    pub match_tracking: MtArg,
+    /// Training epochs over the file.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub epochs: usize,
+    /// Search rule.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub search: SearchArg,
+}
+
+/// Arguments of `blindfold artmap predict`.
+#[derive(Debug, clap::Args)]
+pub struct PredictArgs {
+    /// A model written by `blindfold artmap fit`.
+    #[arg(long, value_name = "MODEL.json")]
+    pub model: PathBuf,
+    /// Data to predict: header row, features in [0, 1], optionally the true label in a last column.
+    #[arg(long, value_name = "TEST.csv")]
+    pub input: PathBuf,
+    /// Write the predictions here (CSV, header `label`) instead of to stdout.
+    #[arg(long, value_name = "PRED.csv")]
+    pub output: Option<PathBuf>,
+}
+
+/// Arguments of `blindfold artmap bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Print one JSON array instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `blindfold artmap`.
-pub fn run(_cmd: ArtmapCommand) -> anyhow::Result<()> {
-    anyhow::bail!("`blindfold artmap` is not written yet")
+pub fn run(cmd: ArtmapCommand) -> anyhow::Result<()> {
+    match cmd {
+        ArtmapCommand::Fit(a) => fit(a),
+        ArtmapCommand::Predict(a) => predict(a),
+        ArtmapCommand::Bench(a) => bench(a),
+    }
+}
+
+fn params(a: &FitArgs) -> anyhow::Result<SimplifiedArtmapParams> {
+    let match_tracking = match (a.match_tracking, a.epsilon) {
+        (MtArg::Plus, e) => MatchTracking::Plus { epsilon: e.unwrap_or(DEFAULT_EPSILON) },
+        (MtArg::Minus, e) => MatchTracking::Minus { epsilon: e.unwrap_or(-DEFAULT_EPSILON) },
+        (MtArg::Zero, None) => MatchTracking::Zero,
+        (MtArg::Zero, Some(e)) => bail!("--epsilon {e} has no meaning with --match-tracking mt0"),
+    };
+    let search = match a.search {
+        SearchArg::Paper => SearchRule::Paper,
+        SearchArg::Exhaustive => SearchRule::Exhaustive,
+    };
+    Ok(SimplifiedArtmapParams {
+        art_a: FuzzyArtParams { alpha: a.alpha, beta: a.beta, rho: a.rho_a_bar, search },
+        match_tracking,
+        overflow: OverflowPolicy::Skip,
+    })
+}
+
+/// Rows of a CSV file: features, and the label when the file has one.
+struct Table {
+    inputs: Vec<Vec<f64>>,
+    labels: Option<Vec<i64>>,
+}
+
+/// Reads a CSV. `features`: the expected number of feature columns (`None`: all columns but the last). A file with
+/// exactly `features` columns has no label; with `features + 1`, the last column is the label.
+fn read_csv(path: &Path, features: Option<usize>) -> anyhow::Result<Table> {
+    let name = path.display();
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .with_context(|| format!("opening {name}"))?;
+    let columns = rdr.headers().with_context(|| format!("{name}: reading the header row"))?.len();
+    let (n_features, has_label) = match features {
+        None if columns >= 2 => (columns - 1, true),
+        None => bail!("{name}: the header has {columns} column(s); need at least one feature and a label"),
+        Some(f) if columns == f => (f, false),
+        Some(f) if columns == f + 1 => (f, true),
+        Some(f) => bail!("{name}: {columns} columns, but the model takes {f} features (plus an optional label)"),
+    };
+    let mut inputs = Vec::new();
+    let mut labels = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or_else(|| "?".to_string(), |p| p.line().to_string());
+            anyhow::anyhow!("{name}, line {line}: bad CSV: {e}")
+        })?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let mut x = Vec::with_capacity(n_features);
+        for (c, field) in rec.iter().take(n_features).enumerate() {
+            let v: f64 = field
+                .parse()
+                .map_err(|_| anyhow::anyhow!("{name}, line {line}, column {}: `{field}` is not a number", c + 1))?;
+            if !(0.0..=1.0).contains(&v) {
+                bail!("{name}, line {line}, column {}: {v} is outside [0, 1] (scale your features first)", c + 1);
+            }
+            x.push(v);
+        }
+        if has_label {
+            let field = &rec[n_features];
+            let y: i64 = field.parse().map_err(|_| {
+                anyhow::anyhow!("{name}, line {line}, column {}: label `{field}` is not an integer", n_features + 1)
+            })?;
+            labels.push(y);
+        }
+        inputs.push(x);
+    }
+    Ok(Table { inputs, labels: has_label.then_some(labels) })
+}
+
+/// Writes `contents` to `path` atomically: a temporary file in the same directory, flushed to disk, then renamed
+/// over `path`. A failure never leaves a half-written file at `path`.
+fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let file_name = path.file_name().with_context(|| format!("{} is not a file path", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
+    Ok(())
+}
+
+fn fit(a: FitArgs) -> anyhow::Result<()> {
+    let params = params(&a)?.check().context("invalid parameters")?;
+    let table = read_csv(&a.train, None)?;
+    let labels = table.labels.expect("fit files always have a label column");
+    if table.inputs.is_empty() {
+        bail!("{}: no training rows", a.train.display());
+    }
+    let dim = table.inputs[0].len();
+    let mut net = SimplifiedArtmap::new(params, dim)?;
+    let report = net.train_batch(&table.inputs, &labels, Epochs::Fixed(a.epochs))?;
+    let accuracy = net.accuracy(&table.inputs, &labels)?;
+    write_atomic(&a.model, net.to_json_string().as_bytes())?;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "categories: {}", net.len())?;
+    writeln!(out, "training accuracy: {:.2}% ({} rows, {} epoch(s))", 100.0 * accuracy, labels.len(), report.epochs)?;
+    if report.overflows > 0 {
+        writeln!(
+            out,
+            "note: {} presentation(s) overflowed (match tracking raised rho_a above 1) and were not learned",
+            report.overflows
+        )?;
+    }
+    writeln!(out, "model written to {}", a.model.display())?;
+    Ok(())
+}
+
+fn predict(a: PredictArgs) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
+    let net = SimplifiedArtmap::from_json_str(&text).with_context(|| format!("loading {}", a.model.display()))?;
+    let table = read_csv(&a.input, Some(net.dim()))?;
+    let mut out = String::from("label\n");
+    let mut right = 0usize;
+    for (i, x) in table.inputs.iter().enumerate() {
+        let p = net.predict(x)?;
+        out.push_str(&p.label.to_string());
+        out.push('\n');
+        if let Some(labels) = &table.labels {
+            right += usize::from(labels[i] == p.label);
+        }
+    }
+    let accuracy = table.labels.as_ref().map(|l| {
+        format!(
+            "accuracy: {:.2}% ({right}/{})",
+            if l.is_empty() { 100.0 } else { 100.0 * right as f64 / l.len() as f64 },
+            l.len()
+        )
+    });
+    match &a.output {
+        Some(path) => {
+            write_atomic(path, out.as_bytes())?;
+            if let Some(acc) = accuracy {
+                writeln!(std::io::stdout().lock(), "{acc}")?;
+            }
+        }
+        None => {
+            std::io::stdout().lock().write_all(out.as_bytes()).context("writing predictions to stdout")?;
+            if let Some(acc) = accuracy {
+                eprintln!("{acc}");
+            }
+        }
+    }
+    Ok(())
+}
+
+fn bench(a: BenchArgs) -> anyhow::Result<()> {
+    let mut rows = Vec::new();
+    // Repetitions per size: the best time is reported (robust against a busy machine).
+    for (n, repeats) in [(1_000, 20), (10_000, 10), (100_000, 3)] {
+        rows.push(benchmark::circle_bench(n, repeats)?);
+    }
+    let mut out = std::io::stdout().lock();
+    if a.json {
+        writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "circle-in-the-square, one epoch, simplified ARTMAP (rho_a_bar 0, alpha 0.001, beta 1, MT+ {DEFAULT_EPSILON}), \
+         test set {} points",
+        benchmark::TEST_POINTS
+    )?;
+    writeln!(
+        out,
+        "{:>8} {:>9} {:>10} {:>10} {:>12} {:>14}",
+        "N", "accuracy", "categories", "fit ms", "predict ms", "ns/cat/input"
+    )?;
+    for r in &rows {
+        writeln!(
+            out,
+            "{:>8} {:>8.2}% {:>10} {:>10.3} {:>12.3} {:>14.3}",
+            r.n,
+            100.0 * r.accuracy,
+            r.categories,
+            r.fit_ms,
+            r.predict_ms,
+            r.ns_per_category_input
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fit_args(train: PathBuf, model: PathBuf) -> FitArgs {
+        FitArgs {
+            train,
+            model,
+            rho_a_bar: 0.0,
+            alpha: 0.001,
+            beta: 1.0,
+            epsilon: None,
+            match_tracking: MtArg::Plus,
+            epochs: 1,
+            search: SearchArg::Paper,
+        }
+    }
+
+    fn write(dir: &Path, name: &str, s: &str) -> PathBuf {
+        let p = dir.join(name);
+        std::fs::write(&p, s).unwrap();
+        p
+    }
+
+    #[test]
+    fn fit_then_predict_with_and_without_labels() {
+        let dir = tempfile::tempdir().unwrap();
+        let train = write(dir.path(), "train.csv", "x,y,label\n0.1,0.1,0\n0.2,0.15,0\n0.9,0.8,1\n0.8,0.95,1\n");
+        let model = dir.path().join("model.json");
+        fit(fit_args(train, model.clone())).unwrap();
+        let net = SimplifiedArtmap::from_json_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+        assert_eq!(net.len(), 2);
+        let test = write(dir.path(), "test.csv", "x,y,label\n0.15,0.1,0\n0.85,0.9,1\n");
+        let out = dir.path().join("pred.csv");
+        predict(PredictArgs { model: model.clone(), input: test, output: Some(out.clone()) }).unwrap();
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "label\n0\n1\n");
+        let unlabelled = write(dir.path(), "u.csv", "x,y\n0.85,0.9\n");
+        predict(PredictArgs { model, input: unlabelled, output: Some(out.clone()) }).unwrap();
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "label\n1\n");
+        // No temporary file is left behind.
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert!(names.iter().all(|n| !n.to_string_lossy().contains(".tmp-")), "{names:?}");
+    }
+
+    #[test]
+    fn bad_csv_names_the_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let model = dir.path().join("model.json");
+        for (body, want) in [
+            ("x,label\n0.1,0\n1.5,1\n", "line 3, column 1: 1.5 is outside [0, 1]"),
+            ("x,label\n0.1,0\nabc,1\n", "line 3, column 1: `abc` is not a number"),
+            ("x,label\n0.1,0\n0.2,1.5\n", "line 3, column 2: label `1.5` is not an integer"),
+            ("x,label\n0.1,0\n0.2\n", "line 3"),
+            ("x,label\n", "no training rows"),
+        ] {
+            let train = write(dir.path(), "t.csv", body);
+            let err = format!("{:#}", fit(fit_args(train, model.clone())).unwrap_err());
+            assert!(err.contains(want), "{body:?}: {err}");
+            assert!(!model.exists(), "no model written on error");
+        }
+    }
+
+    #[test]
+    fn predict_rejects_a_column_count_that_fits_neither_form() {
+        let dir = tempfile::tempdir().unwrap();
+        let train = write(dir.path(), "train.csv", "x,y,label\n0.1,0.1,0\n0.9,0.8,1\n");
+        let model = dir.path().join("model.json");
+        fit(fit_args(train, model.clone())).unwrap();
+        let test = write(dir.path(), "test.csv", "a,b,c,d\n0.1,0.1,0.1,0\n");
+        let err = format!("{:#}", predict(PredictArgs { model, input: test, output: None }).unwrap_err());
+        assert!(err.contains("4 columns, but the model takes 2 features"), "{err}");
+    }
+
+    #[test]
+    fn invalid_parameters_and_epsilon_with_mt0_are_rejected() {
+        let dir = tempfile::tempdir().unwrap();
+        let train = write(dir.path(), "train.csv", "x,label\n0.1,0\n");
+        let model = dir.path().join("m.json");
+        let mut a = fit_args(train.clone(), model.clone());
+        a.rho_a_bar = 1.5;
+        assert!(format!("{:#}", fit(a).unwrap_err()).contains("rho"));
+        let mut a = fit_args(train.clone(), model.clone());
+        a.match_tracking = MtArg::Zero;
+        a.epsilon = Some(0.01);
+        assert!(fit(a).is_err());
+        let mut a = fit_args(train, model);
+        a.match_tracking = MtArg::Minus;
+        a.epsilon = Some(0.01);
+        assert!(format!("{:#}", fit(a).unwrap_err()).contains("epsilon"));
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_cleans_up() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.json");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
+        assert!(write_atomic(&dir.path().join("missing-dir/f.json"), b"x").is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
 }

@@ -19,10 +19,6 @@ use serde::{Deserialize, Serialize};
 const GRAVITY_M_S2: f64 = 9.806_65;
 /// Deepest halving of a sub-step that does not converge (1/2^6 of the sub-step).
 const MAX_BISECTIONS: u32 = 6;
-/// Extra solves that bring the friction caps to the converged normal forces.
-const CAP_PASSES: usize = 4;
-/// Friction-cap change below which the fixed point has converged, N.
-const CAP_TOLERANCE_N: f64 = 1e-3;
 
 /// Errors of the simulator's own API (the cell traits report [`CellError`]).
 #[derive(Debug, thiserror::Error)]
@@ -300,7 +296,8 @@ impl SimCell {
         let in_contact = self.summary.points > 0 || self.near_block(&target) || self.near_block(&self.actual);
         let n = if in_contact {
             let s = &self.config.solver;
-            ((dt.norm() / s.max_substep_m).max(dphi.norm() / s.max_substep_rad).ceil() as usize).max(1)
+            // (Less a hair, so a 0.5 mm step at 0.25 mm is 2 sub-steps, not 3 by rounding.)
+            (((dt.norm() / s.max_substep_m).max(dphi.norm() / s.max_substep_rad) - 1e-9).ceil() as usize).max(1)
         } else {
             1
         };
@@ -324,20 +321,22 @@ impl SimCell {
         let model = self.models[geometry_slot(self.geometry)].as_ref().expect("model built");
         let s = &self.config.solver;
         let prev = self.actual;
-        // Friction caps mu * N: solve with the caps fixed, set them to the converged N, repeat
-        // (a fixed point; two or three passes when contacts change, one otherwise).
-        let mut solved = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, s.max_iterations, s.tolerance_n);
+        // Two phases. First the caps of the previous sub-step, held fixed: every force is then
+        // an energy gradient and the energy descent is robust far from equilibrium. Then the
+        // exact Coulomb cap mu * N at the current pose, from there: a short Newton on the
+        // residual with the consistent, non-symmetric tangent.
+        // Try the exact law straight away (a short Newton on the residual from the previous
+        // equilibrium); only if that fails, go through the robust energy phase first.
+        let mut solved =
+            solve(model, &self.holder, &prev, &sub, &prev, &self.memory, true, s.max_iterations, s.tolerance_n);
         self.stats.iterations += solved.iterations as u64;
-        for _ in 0..CAP_PASSES {
-            if !solved.converged {
-                break;
-            }
-            let change = self.memory.update_caps(model, &solved.pose, &prev);
-            if change <= CAP_TOLERANCE_N {
-                break;
-            }
+        if !solved.converged {
+            let loose = (10.0 * s.tolerance_n).max(1e-2);
+            let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, s.max_iterations, loose);
+            self.stats.iterations += first.iterations as u64;
+            let start = if first.converged { first.pose } else { prev };
             solved =
-                solve(model, &self.holder, &solved.pose, &sub, &prev, &self.memory, s.max_iterations, s.tolerance_n);
+                solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, s.max_iterations, s.tolerance_n);
             self.stats.iterations += solved.iterations as u64;
         }
         self.stats.substeps += 1;

@@ -109,25 +109,6 @@ impl Memory {
         self.peg_cap.iter_mut().for_each(|c| *c = 0.0);
         self.edge_cap.iter_mut().for_each(|c| *c = 0.0);
     }
-
-    /// Sets the friction caps to `mu * N` of the contacts at a pose; returns the largest change.
-    pub fn update_caps(&mut self, model: &ContactModel, pose: &BodyPose, prev: &BodyPose) -> f64 {
-        let mut updates: Vec<(bool, usize, f64)> = Vec::new();
-        let mut change: f64 = 0.0;
-        model.for_each(pose, prev, self, |s| {
-            let cap = model.mu * s.f_n;
-            change = change.max((cap - s.cap_n).abs());
-            updates.push((s.edge, s.index, cap));
-        });
-        for (edge, i, cap) in updates {
-            if edge {
-                self.edge_cap[i] = cap;
-            } else {
-                self.peg_cap[i] = cap;
-            }
-        }
-        change
-    }
 }
 
 /// Contact wrench about the peg tip and its tangent stiffness.
@@ -210,11 +191,20 @@ impl ContactModel {
     /// Calls `visit` for every active contact at `pose`; `prev` is the last converged pose (where
     /// new contacts anchor).
     #[inline]
-    pub fn for_each(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory, mut visit: impl FnMut(&Sample)) {
+    /// With `implicit`, each sample's friction cap is `mu` times its normal force at this pose
+    /// (the exact Coulomb law); without, the caps stored in `memory` (the previous sub-step's).
+    pub fn for_each(
+        &self,
+        pose: &BodyPose,
+        prev: &BodyPose,
+        memory: &Memory,
+        implicit: bool,
+        mut visit: impl FnMut(&Sample),
+    ) {
         let r = pose.rotation();
         let t = pose.t;
         // Broad phase: every peg point is at least this high (tilts below 90 degrees).
-        let lowest = t.z - self.bound_r * r[(2, 0)].hypot(r[(2, 1)]);
+        let lowest = t.z - self.bound_r * (r[(2, 0)] * r[(2, 0)] + r[(2, 1)] * r[(2, 1)]).sqrt();
         if lowest >= 0.0 {
             return;
         }
@@ -232,7 +222,7 @@ impl ContactModel {
             let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
             let u = p - anchor;
             let u_t = u - n * n.dot(&u);
-            let cap_n = memory.peg_cap[i];
+            let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
             let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
             let energy_j = 0.5 * f_n * pen.depth_m + e_t;
             let class = pen.feature.into();
@@ -262,7 +252,7 @@ impl ContactModel {
             let anchor_q = memory.edge[j].unwrap_or_else(|| r_prev.transpose() * (e - prev.t));
             let u = (t + r * anchor_q) - e;
             let u_t = u - n * n.dot(&u);
-            let cap_n = memory.edge_cap[j];
+            let cap_n = if implicit { self.mu * f_n } else { memory.edge_cap[j] };
             let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
             let energy_j = 0.5 * f_n * (radius - dist) + e_t;
             let class = self.edge_class[j];
@@ -284,8 +274,9 @@ impl ContactModel {
         }
     }
 
-    /// Contact wrench about the tip, tangent stiffness and energy at `pose`.
-    pub fn evaluate(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory) -> Evaluation {
+    /// Contact wrench about the tip, tangent stiffness and energy at `pose` (see
+    /// [`ContactModel::for_each`] for `implicit`; the energy is only meaningful without it).
+    pub fn evaluate(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory, implicit: bool) -> Evaluation {
         let mut ev = Evaluation {
             force: Vector3::zeros(),
             moment: Vector3::zeros(),
@@ -295,7 +286,8 @@ impl ContactModel {
         };
         let kt = self.kt;
         let k = self.k;
-        self.for_each(pose, prev, memory, |s| {
+        let mu_k = self.mu * k;
+        self.for_each(pose, prev, memory, implicit, |s| {
             let f = s.force();
             let lever = s.point - pose.t;
             ev.force += f;
@@ -303,15 +295,17 @@ impl ContactModel {
             ev.energy_j += s.energy_j;
             let n = s.normal;
             let nn = n * n.transpose();
-            // Hessian of the sample's energy, K_p = -df/dp (symmetric): the normal spring, plus
-            // the tangential spring when sticking, or, when sliding at the cap, the turning of
-            // the slip direction: (cap / |u_t|) (P - w w^T), P = I - n n^T.
+            // Tangent K_p = -df/dp (the depth falls as the point moves along n): the normal
+            // spring, plus the tangential spring when sticking, or, when sliding at the cap, the
+            // turning of the slip direction, (cap / |u_t|) (P - w w^T) with P = I - n n^T; with an
+            // implicit cap also its growth with the normal force, mu k w n^T (not symmetric).
             let kp = if s.stick {
                 nn * (k - kt) + Matrix3::identity() * kt
             } else if s.trial_n > 0.0 && s.cap_n > 0.0 {
                 let w = s.f_t / s.cap_n;
                 let p = Matrix3::identity() - nn;
-                nn * k + (p - w * w.transpose()) * (s.cap_n * kt / s.trial_n)
+                let turning = (p - w * w.transpose()) * (s.cap_n * kt / s.trial_n);
+                if implicit { nn * k + turning + w * n.transpose() * mu_k } else { nn * k + turning }
             } else {
                 nn * k
             };
@@ -336,7 +330,7 @@ impl ContactModel {
         let mu = self.mu;
         let r = pose.rotation();
         let r_prev = prev.rotation();
-        self.for_each(pose, prev, memory, |s| {
+        self.for_each(pose, prev, memory, true, |s| {
             if s.edge {
                 let e = self.edges[s.index];
                 let anchor_q = if s.stick {

@@ -63,8 +63,9 @@ pub(crate) fn residual(
     cmd: &BodyPose,
     prev: &BodyPose,
     memory: &Memory,
+    implicit: bool,
 ) -> Residual {
-    let ev = model.evaluate(pose, prev, memory);
+    let ev = model.evaluate(pose, prev, memory, implicit);
     let axis = pose.rotation().column(2).into_owned();
     let lever_c = axis * holder.centre_m;
     let centre = pose.t + lever_c;
@@ -127,11 +128,12 @@ pub(crate) fn solve(
     cmd: &BodyPose,
     prev: &BodyPose,
     memory: &Memory,
+    implicit: bool,
     max_iterations: usize,
     tolerance_n: f64,
 ) -> Solved {
     let mut pose = *start;
-    let mut res = residual(model, holder, &pose, cmd, prev, memory);
+    let mut res = residual(model, holder, &pose, cmd, prev, memory, implicit);
     // Contact stiffness met by a rejected full step: added to the next tangent so Newton sees a
     // contact that its step would activate (a stiff penalty spring it does not yet touch), instead
     // of proposing the same overlong step again and crawling towards the contact.
@@ -139,14 +141,16 @@ pub(crate) fn solve(
     // Phase 1 descends the energy (robust far from equilibrium); the friction law's energy is
     // only consistent with its forces to first order, so once the energy stops decreasing the
     // solver switches, for good, to decreasing the residual norm (one merit per phase: no cycles).
-    let mut by_energy = true;
+    let mut by_energy = !implicit;
     for it in 0..max_iterations {
         if res.converged(tolerance_n) {
             return Solved { pose, converged: true, iterations: it };
         }
         let rhs = Vector6::new(res.force.x, res.force.y, res.force.z, res.moment.x, res.moment.y, res.moment.z);
         let tangent = res.stiffness + lookahead;
-        let step = match tangent.cholesky() {
+        // The implicit friction cap makes the tangent non-symmetric: LU then.
+        let cholesky = if implicit { None } else { tangent.cholesky() };
+        let step = match cholesky {
             Some(c) => c.solve(&rhs),
             None => match tangent.lu().solve(&rhs) {
                 Some(s) => s,
@@ -165,7 +169,7 @@ pub(crate) fn solve(
         lookahead = Matrix6::zeros();
         for k in 0..30 {
             let trial = apply_twist(&pose, &step, alpha);
-            let r = residual(model, holder, &trial, cmd, prev, memory);
+            let r = residual(model, holder, &trial, cmd, prev, memory, implicit);
             let ok = if by_energy {
                 r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0)
             } else {
@@ -192,6 +196,7 @@ pub(crate) fn solve(
                 res = r;
             }
             None if by_energy => by_energy = false,
+            None if implicit => return Solved { pose, converged: res.converged(tolerance_n), iterations: it },
             None => return Solved { pose, converged: res.converged(tolerance_n), iterations: it },
         }
     }

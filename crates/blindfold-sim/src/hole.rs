@@ -12,7 +12,7 @@
 //! distances, exactly; the contact normal is that half-plane's, mapped back to 3-D along the 2-D
 //! gradient of `s`. This is exact at micrometres and costs one 2-D distance per point.
 
-use crate::shape::Shape2d;
+use crate::shape::{Section, Shape2d};
 
 /// Which face of the block a penetrating point is nearest to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -42,7 +42,7 @@ pub struct Penetration {
 #[derive(Debug)]
 pub struct Hole {
     /// Hole cross-section (the peg's grown by half the clearance).
-    shape: Box<dyn Shape2d>,
+    shape: Section,
     chamfer_width_m: f64,
     tan_alpha: f64,
     cos_alpha: f64,
@@ -71,7 +71,7 @@ impl Hole {
     /// `chamfer_width_m` at `chamfer_angle_rad` from the axis, its two convex edges rounded to
     /// `edge_radius_m` (> 0, at most the chamfer width when there is a chamfer).
     pub fn new(
-        shape: Box<dyn Shape2d>,
+        shape: Section,
         chamfer_width_m: f64,
         chamfer_angle_rad: f64,
         thickness_m: f64,
@@ -115,7 +115,7 @@ impl Hole {
 
     /// The hole's cross-section.
     pub fn shape(&self) -> &dyn Shape2d {
-        self.shape.as_ref()
+        &self.shape
     }
 
     /// The penetration of point `p` (hole frame, m) into the block, or `None` in free space.
@@ -129,6 +129,9 @@ impl Hole {
     pub fn penetration(&self, p: [f64; 3]) -> Option<Penetration> {
         let z = p[2];
         if z >= 0.0 || z <= -self.thickness_m {
+            return None;
+        }
+        if self.shape.surely_inside([p[0], p[1]], 0.0) {
             return None;
         }
         let (s, g) = self.shape.distance([p[0], p[1]]);
@@ -175,7 +178,7 @@ impl Hole {
             let mut best = (f64::INFINITY, [0.0, 0.0], Feature::TopFace);
             for (c, f) in candidates {
                 let d = [q[0] - c[0], q[1] - c[1]];
-                let dist = d[0].hypot(d[1]);
+                let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
                 if dist < best.0 {
                     best = (dist, d, f);
                 }
@@ -207,7 +210,7 @@ mod tests {
     use crate::shape::Circle;
 
     fn hole() -> Hole {
-        Hole::new(Box::new(Circle { radius_m: 0.01255 }), 0.004, 45f64.to_radians(), 0.05, 1e-4)
+        Hole::new(Section::Circle(Circle { radius_m: 0.01255 }), 0.004, 45f64.to_radians(), 0.05, 1e-4)
     }
 
     #[test]

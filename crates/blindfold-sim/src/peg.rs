@@ -4,7 +4,7 @@
 //! axis, up. The peg is the prism `0 <= z <= L` over the 2-D cross-section.
 
 use crate::config::{PartsConfig, SamplingConfig};
-use crate::shape::{Circle, RoundedRect, Shape2d, boundary_loop};
+use crate::shape::{Circle, RoundedRect, Section, Shape2d, boundary_loop};
 use blindfold_core::Geometry;
 
 /// Where on the peg a sample point lies (for the contact-state classification and the docs).
@@ -21,7 +21,7 @@ pub enum PegSite {
 /// The peg's geometry and its surface samples.
 #[derive(Debug)]
 pub struct Peg {
-    shape: Box<dyn Shape2d>,
+    shape: Section,
     /// Sample points in the peg frame, m.
     pub points: Vec<[f64; 3]>,
     /// Where each sample lies.
@@ -35,18 +35,18 @@ pub struct Peg {
 /// The cross-section of `geometry` grown by `grow_m` (0 for the peg, half the clearance for the
 /// hole). Growing a convex shape by `g` is its distance field minus `g`; done on the parameters so
 /// the distance stays a closed form.
-pub fn cross_section(geometry: Geometry, parts: &PartsConfig, grow_m: f64) -> Box<dyn Shape2d> {
+pub fn cross_section(geometry: Geometry, parts: &PartsConfig, grow_m: f64) -> Section {
     let half = 0.5 * parts.peg_size_m + grow_m;
     match geometry {
-        Geometry::Circular => Box::new(Circle { radius_m: half }),
-        Geometry::Square => Box::new(RoundedRect { half_m: [half; 2], corner_radii_m: [grow_m; 4] }),
+        Geometry::Circular => Section::Circle(Circle { radius_m: half }),
+        Geometry::Square => Section::RoundedRect(RoundedRect { half_m: [half; 2], corner_radii_m: [grow_m; 4] }),
         // The one rounded corner is the (+x, +y) one.
-        Geometry::RadiusedSquare => Box::new(RoundedRect {
+        Geometry::RadiusedSquare => Section::RoundedRect(RoundedRect {
             half_m: [half; 2],
             corner_radii_m: [parts.corner_radius_m + grow_m, grow_m, grow_m, grow_m],
         }),
         // `Geometry` is non-exhaustive; a future cross-section needs a case here.
-        _ => Box::new(Circle { radius_m: half }),
+        _ => Section::Circle(Circle { radius_m: half }),
     }
 }
 
@@ -64,11 +64,11 @@ impl Peg {
         };
         let mut points = Vec::new();
         let mut sites = Vec::new();
-        for p in boundary_loop(shape.as_ref(), 0.0, sampling.rim_points) {
+        for p in boundary_loop(&shape, 0.0, sampling.rim_points) {
             points.push([p[0], p[1], 0.0]);
             sites.push(PegSite::Rim);
         }
-        let ring = boundary_loop(shape.as_ref(), 0.0, sampling.wall_points_per_ring);
+        let ring = boundary_loop(&shape, 0.0, sampling.wall_points_per_ring);
         for k in 1..=sampling.wall_rings {
             let z = parts.peg_length_m * k as f64 / sampling.wall_rings as f64;
             for p in &ring {
@@ -94,7 +94,7 @@ impl Peg {
 
     /// The cross-section.
     pub fn shape(&self) -> &dyn Shape2d {
-        self.shape.as_ref()
+        &self.shape
     }
 
     /// Exact signed distance from `q` (peg frame) to the peg prism and its unit gradient (peg
@@ -117,7 +117,7 @@ impl Peg {
             (0.0, 0.0)
         };
         let out = if d2 > 0.0 && vz > 0.0 {
-            let d = d2.hypot(vz);
+            let d = (d2 * d2 + vz * vz).sqrt();
             (d, [d2 * g[0] / d, d2 * g[1] / d, sz * vz / d])
         } else if d2 > 0.0 {
             (d2, [g[0], g[1], 0.0])

@@ -21,6 +21,15 @@ pub trait Shape2d: Debug + Send + Sync {
 
     /// Radius of a circle about the origin that contains the shape, m.
     fn bounding_radius(&self) -> f64;
+
+    /// A cheap conservative test: `true` only if `p` is inside, at least `margin_m` from the
+    /// boundary (`false` means "don't know"). The broad phase uses it to skip the distance for
+    /// samples deep inside the hole. The default always answers "don't know".
+    #[inline]
+    fn surely_inside(&self, p: [f64; 2], margin_m: f64) -> bool {
+        let _ = (p, margin_m);
+        false
+    }
 }
 
 /// A circle of radius `radius_m` centred at the origin.
@@ -31,8 +40,9 @@ pub struct Circle {
 }
 
 impl Shape2d for Circle {
+    #[inline]
     fn distance(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
-        let r = p[0].hypot(p[1]);
+        let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
         // At the exact centre any direction is a valid gradient; pick +x deterministically.
         let g = if r > 0.0 { [p[0] / r, p[1] / r] } else { [1.0, 0.0] };
         (r - self.radius_m, g)
@@ -40,6 +50,12 @@ impl Shape2d for Circle {
 
     fn bounding_radius(&self) -> f64 {
         self.radius_m
+    }
+
+    #[inline]
+    fn surely_inside(&self, p: [f64; 2], margin_m: f64) -> bool {
+        let r = self.radius_m - margin_m;
+        r > 0.0 && p[0] * p[0] + p[1] * p[1] < r * r
     }
 }
 
@@ -57,6 +73,7 @@ pub struct RoundedRect {
 }
 
 impl Shape2d for RoundedRect {
+    #[inline]
     fn distance(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
         // Inigo Quilez's exact rounded box, with the radius picked by quadrant.
         let quadrant = match (p[0] >= 0.0, p[1] >= 0.0) {
@@ -71,7 +88,7 @@ impl Shape2d for RoundedRect {
         let qy = p[1].abs() - self.half_m[1] + r;
         if qx > 0.0 && qy > 0.0 {
             // Nearest boundary point is on the corner arc (or the sharp corner when r = 0).
-            let l = qx.hypot(qy);
+            let l = (qx * qx + qy * qy).sqrt();
             return (l - r, [sx * qx / l, sy * qy / l]);
         }
         if qx > qy { (qx - r, [sx, 0.0]) } else { (qy - r, [0.0, sy]) }
@@ -79,6 +96,26 @@ impl Shape2d for RoundedRect {
 
     fn bounding_radius(&self) -> f64 {
         self.half_m[0].hypot(self.half_m[1])
+    }
+
+    #[inline]
+    fn surely_inside(&self, p: [f64; 2], margin_m: f64) -> bool {
+        // The exact distance of `distance`, compared without its square root.
+        let quadrant = match (p[0] >= 0.0, p[1] >= 0.0) {
+            (true, true) => 0,
+            (false, true) => 1,
+            (false, false) => 2,
+            (true, false) => 3,
+        };
+        let r = self.corner_radii_m[quadrant];
+        let qx = p[0].abs() - self.half_m[0] + r;
+        let qy = p[1].abs() - self.half_m[1] + r;
+        if qx > 0.0 && qy > 0.0 {
+            let inner = r - margin_m;
+            inner > 0.0 && qx * qx + qy * qy < inner * inner
+        } else {
+            qx.max(qy) - r < -margin_m
+        }
     }
 }
 
@@ -143,7 +180,7 @@ impl Shape2d for RoundedPolygon {
             }
             let t = ((w[0] * e[0] + w[1] * e[1]) / (len * len)).clamp(0.0, 1.0);
             let d = [w[0] - t * e[0], w[1] - t * e[1]];
-            let dist = d[0].hypot(d[1]);
+            let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if dist < best_outside {
                 best_outside = dist;
                 best_outside_g = if dist > 0.0 { [d[0] / dist, d[1] / dist] } else { normal };
@@ -154,6 +191,46 @@ impl Shape2d for RoundedPolygon {
 
     fn bounding_radius(&self) -> f64 {
         self.vertices_m.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max) + self.radius_m
+    }
+}
+
+/// The cross-sections the simulator builds, dispatched by `match` so the hot path inlines the
+/// built-in distances; any other [`Shape2d`] goes in `Other`.
+#[derive(Debug)]
+pub enum Section {
+    /// A circle.
+    Circle(Circle),
+    /// A rectangle with rounded corners (square, radiused-square).
+    RoundedRect(RoundedRect),
+    /// Any other convex shape.
+    Other(Box<dyn Shape2d>),
+}
+
+impl Shape2d for Section {
+    #[inline]
+    fn distance(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
+        match self {
+            Section::Circle(c) => c.distance(p),
+            Section::RoundedRect(r) => r.distance(p),
+            Section::Other(s) => s.distance(p),
+        }
+    }
+
+    fn bounding_radius(&self) -> f64 {
+        match self {
+            Section::Circle(c) => c.bounding_radius(),
+            Section::RoundedRect(r) => r.bounding_radius(),
+            Section::Other(s) => s.bounding_radius(),
+        }
+    }
+
+    #[inline]
+    fn surely_inside(&self, p: [f64; 2], margin_m: f64) -> bool {
+        match self {
+            Section::Circle(c) => c.surely_inside(p, margin_m),
+            Section::RoundedRect(r) => r.surely_inside(p, margin_m),
+            Section::Other(s) => s.surely_inside(p, margin_m),
+        }
     }
 }
 
@@ -268,6 +345,25 @@ mod tests {
         let rect = RoundedRect { half_m: [h + 0.002; 2], corner_radii_m: [0.002; 4] };
         for p in [[0.02, 0.003], [0.0131, 0.0127], [-0.003, 0.001], [0.0, -0.02]] {
             assert!((poly.distance(p).0 - rect.distance(p).0).abs() < 1e-12, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn surely_inside_is_conservative() {
+        let shapes: Vec<Box<dyn Shape2d>> = vec![
+            Box::new(Circle { radius_m: 0.0125 }),
+            Box::new(RoundedRect { half_m: [0.0125; 2], corner_radii_m: [0.0125, 0.0, 0.001, 0.0] }),
+        ];
+        for s in &shapes {
+            for i in -30..=30 {
+                for j in -30..=30 {
+                    let p = [i as f64 * 5e-4, j as f64 * 5e-4];
+                    if s.surely_inside(p, 1e-4) {
+                        assert!(s.distance(p).0 < -1e-4 + 1e-15, "{s:?} {p:?}");
+                    }
+                }
+            }
+            assert!(s.surely_inside([0.0, 0.0], 1e-4));
         }
     }
 

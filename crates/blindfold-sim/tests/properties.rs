@@ -26,7 +26,7 @@ fn motion() -> impl Strategy<Value = Motion> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn sensor_output_is_never_nan_and_saturation_is_an_error(

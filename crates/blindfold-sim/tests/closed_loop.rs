@@ -1,0 +1,66 @@
+//! The paper's start offsets must be recoverable by a force-guided controller (issue 3): a
+//! deliberately simple one, not the Fuzzy ARTMAP controller, drives the simulator through every
+//! offset of Table 1. Each step it reads the wrench and makes the primitive motion that relieves
+//! the largest lateral component (the motion *along* it: fx > 0 -> X+), or Z- when the lateral
+//! load is small, or Z+ when the axial load is large.
+
+use blindfold_core::paper::TABLE1;
+use blindfold_core::{CellError, ContactState, ForceSensor, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell};
+use blindfold_sim::{SimCell, SimConfig};
+
+#[test]
+fn table1_offsets_are_recoverable_by_a_force_guided_controller() {
+    let steps = StepSizes::new(0.5e-3, 0.5f64.to_radians()).unwrap();
+    let mut cell = SimCell::new(SimConfig::default()).unwrap();
+    let mut seen = Vec::new();
+    for row in TABLE1.iter() {
+        let key = (row.geometry, row.offset_mm.map(f64::to_bits));
+        if seen.contains(&key) {
+            continue;
+        }
+        seen.push(key);
+        cell.begin_trial(&TrialSetup {
+            geometry: row.geometry,
+            dx_m: row.offset_mm[0] * 1e-3,
+            dy_m: row.offset_mm[1] * 1e-3,
+            drz_rad: row.offset_deg.to_radians(),
+            seed: row.index as u64,
+        })
+        .unwrap();
+        let (mut motions, mut alignments) = (0, 0);
+        while cell.ground_truth().unwrap().state != ContactState::Inserted && motions < 300 {
+            let m = match cell.read_wrench() {
+                Err(CellError::Saturated { .. }) => PrimitiveMotion::ZPlus,
+                Err(e) => panic!("{e}"),
+                Ok(w) if w.fz_n > 40.0 => PrimitiveMotion::ZPlus,
+                // Little axial resistance: keep inserting, even against a wall.
+                Ok(w) if w.fz_n < 3.0 => PrimitiveMotion::ZMinus,
+                Ok(w) if w.fx_n.abs().max(w.fy_n.abs()) > 1.0 => {
+                    if w.fx_n.abs() > w.fy_n.abs() {
+                        if w.fx_n > 0.0 { PrimitiveMotion::XPlus } else { PrimitiveMotion::XMinus }
+                    } else if w.fy_n > 0.0 {
+                        PrimitiveMotion::YPlus
+                    } else {
+                        PrimitiveMotion::YMinus
+                    }
+                }
+                Ok(_) => PrimitiveMotion::ZMinus,
+            };
+            alignments += usize::from(m.is_alignment());
+            cell.move_relative(&m.increment(&steps)).unwrap();
+            motions += 1;
+        }
+        let truth = cell.ground_truth().unwrap();
+        println!(
+            "{} offset {:?} mm: {:?} at {:.2} mm after {motions} motions ({alignments} alignment; paper: {} / {}), peak contact force {:.1} N",
+            row.geometry,
+            row.offset_mm,
+            truth.state,
+            truth.depth_m * 1e3,
+            row.total_motions,
+            row.alignment_motions,
+            truth.peak_contact_force_n
+        );
+        assert_eq!(truth.state, ContactState::Inserted, "{} {:?}", row.geometry, row.offset_mm);
+    }
+}

@@ -269,3 +269,41 @@ fn mt_plus_resolution_is_about_m_times_epsilon() {
     fine.train_one(&[0.5, 0.5], 0).unwrap();
     assert_eq!(fine.train_one(&[0.5005, 0.5], 1).unwrap().category(), Some(1));
 }
+
+/// Found by proptest: under MT- two overlapping boxes of different labels both contain sample 8. Its first choice
+/// (category 3, label 1, larger |w|) mismatches, MT- lowers rho_a to just below that match, category 0 (label 0,
+/// match 0.0002 lower) then passes and resonates without changing. Nothing ever changes again, yet test mode
+/// (the first choice) mispredicts sample 8. MT+ (rho_a just above the match) commits a point category instead.
+#[test]
+fn mt_minus_can_settle_on_a_fixed_point_that_mispredicts_a_training_sample() {
+    let xs = [
+        [0.0, 0.0],
+        [0.0, 0.0],
+        [0.547628177635755, 0.4596988151534183],
+        [0.0, 0.0],
+        [0.0, 0.0],
+        [0.8597746070539859, 0.5400871875597218],
+        [0.0, 0.3954321661400562],
+        [0.37752741321711186, 0.724321858406268],
+        [0.3171385507485271, 0.05077022581329602],
+        [0.1596586350829315, 0.29023695249904186],
+        [1.0, 0.0],
+        [0.6183862809571481, 0.038247232203095484],
+        [0.0, 0.0],
+    ];
+    let ys: Vec<i64> =
+        xs.iter().map(|x| i64::from(x[0] + x[1] > 0.43497177739385084) + i64::from(x[0] > 0.7)).collect();
+    let mut minus = simplified(MatchTracking::Minus { epsilon: -0.001 }, OverflowPolicy::Skip);
+    let r = minus.train_batch(&xs, &ys, Epochs::UntilConverged { max: 30 }).unwrap();
+    assert!(!r.converged);
+    let fixed = minus.clone();
+    let o = minus.train_one(&xs[8], ys[8]).unwrap();
+    assert_eq!(o, LabelOutcome::Learned { category: 0, newly_committed: false, match_tracking_resets: 1 });
+    assert_eq!(minus.len(), fixed.len());
+    assert_eq!(minus.art_a().all_weights(), fixed.art_a().all_weights(), "a fixed point: no weight changes");
+    assert_ne!(minus.predict(&xs[8]).unwrap().label, ys[8]);
+    let mut plus = simplified(MatchTracking::Plus { epsilon: 0.001 }, OverflowPolicy::Skip);
+    let r = plus.train_batch(&xs, &ys, Epochs::UntilConverged { max: 30 }).unwrap();
+    assert!(r.converged);
+    assert_eq!(plus.accuracy(&xs, &ys).unwrap(), 1.0);
+}

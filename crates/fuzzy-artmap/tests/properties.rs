@@ -25,6 +25,11 @@ fn art_params() -> impl Strategy<Value = FuzzyArtParams> {
         .prop_map(|(alpha, beta, rho, search)| FuzzyArtParams { alpha, beta, rho, search })
 }
 
+/// A consistent labelling: the label is a function of the point.
+fn labels_of(xs: &[Vec<f64>], thresh: f64) -> Vec<i64> {
+    xs.iter().map(|x| i64::from(x[0] + x[1] > thresh) + i64::from(x[0] > 0.7)).collect()
+}
+
 fn in_box(w: &[f64], x: &[f64]) -> bool {
     let m = x.len();
     (0..m).all(|k| w[k] <= x[k] && w[m + k] <= 1.0 - x[k])
@@ -127,19 +132,17 @@ proptest! {
     }
 
     /// Trained to convergence on consistent data (a label is a function of the point), the network predicts
-    /// every training sample correctly. With MT0 and MT- this always holds. With MT+ two points of different classes
-    /// closer than about M * epsilon overflow and cannot both be learned (see `mt_plus_resolution_is_about_m_times_
-    /// epsilon`), so for MT+ the property is checked on the runs without overflow.
+    /// every training sample correctly: with MT+ (epsilon > 0) a training fixed point in which some sample's first
+    /// choice predicts the wrong label is impossible (the category that finally codes it would have a larger
+    /// choice), so training ends in a quiet epoch. Runs in which two points of different classes are too close for
+    /// MT+ to separate (overflow, see `mt_plus_resolution_is_about_m_times_epsilon`) are excluded. MT0 behaves the
+    /// same except on exact ties. MT- does not: see the next property.
     #[test]
     fn convergence_on_consistent_data_fits_the_training_set(xs in points(2, 60), thresh in 0.2..1.8f64,
-                                                           exhaustive in any::<bool>(), mt in 0..3u8) {
+                                                           exhaustive in any::<bool>(), zero in any::<bool>()) {
         let search = if exhaustive { SearchRule::Exhaustive } else { SearchRule::Paper };
-        let match_tracking = match mt {
-            0 => MatchTracking::Plus { epsilon: 0.001 },
-            1 => MatchTracking::Minus { epsilon: -0.001 },
-            _ => MatchTracking::Zero,
-        };
-        let ys: Vec<i64> = xs.iter().map(|x| i64::from(x[0] + x[1] > thresh) + i64::from(x[0] > 0.7)).collect();
+        let match_tracking = if zero { MatchTracking::Zero } else { MatchTracking::Plus { epsilon: 0.001 } };
+        let ys = labels_of(&xs, thresh);
         let p = SimplifiedArtmapParams {
             art_a: FuzzyArtParams { alpha: 0.001, beta: 1.0, rho: 0.0, search },
             match_tracking,
@@ -147,11 +150,23 @@ proptest! {
         };
         let mut net = SimplifiedArtmap::new(p.check().unwrap(), 2).unwrap();
         let r = net.train_batch(&xs, &ys, Epochs::UntilConverged { max: 100 }).unwrap();
-        if mt == 0 {
-            prop_assume!(r.overflows == 0);
-        }
+        prop_assume!(r.overflows == 0);
         prop_assert!(r.converged, "{:?}", r);
         prop_assert_eq!(net.accuracy(&xs, &ys).unwrap(), 1.0);
+    }
+
+    /// MT- can settle on a fixed point that mispredicts a training sample (regression test
+    /// `mt_minus_can_settle_on_a_fixed_point_that_mispredicts_a_training_sample`), so `converged` is never
+    /// reported for it; whenever it is reported, the training set is fitted.
+    #[test]
+    fn mt_minus_converged_means_fitted(xs in points(2, 60), thresh in 0.2..1.8f64) {
+        let ys = labels_of(&xs, thresh);
+        let p = SimplifiedArtmapParams { match_tracking: MatchTracking::Minus { epsilon: -0.001 }, ..Default::default() };
+        let mut net = SimplifiedArtmap::new(p.check().unwrap(), 2).unwrap();
+        let r = net.train_batch(&xs, &ys, Epochs::UntilConverged { max: 50 }).unwrap();
+        if r.converged {
+            prop_assert_eq!(net.accuracy(&xs, &ys).unwrap(), 1.0);
+        }
     }
 
     /// Stability: learning a new, well-separated class changes neither the old categories nor any prediction in

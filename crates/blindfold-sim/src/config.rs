@@ -190,10 +190,11 @@ pub struct SensorConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverConfig {
-    /// Largest translation of one continuation sub-step when in contact, m. Default 0.1 mm:
-    /// friction is path-dependent, so a 0.5 mm step is followed in 5 sub-steps.
+    /// Largest translation of one continuation sub-step when in contact, m. Default 0.25 mm:
+    /// friction is path-dependent, so a 0.5 mm step is followed in 2 sub-steps (free-space
+    /// motions in 1). Smaller is closer to the continuous path and proportionally slower.
     pub max_substep_m: f64,
-    /// Largest rotation of one continuation sub-step when in contact, rad. Default 0.1 degree.
+    /// Largest rotation of one continuation sub-step when in contact, rad. Default 0.25 degree.
     pub max_substep_rad: f64,
     /// Newton iterations per sub-step before it is halved. Default 40.
     pub max_iterations: usize,

@@ -16,11 +16,11 @@
 //! friction path-dependent, as it is for real parts. A new contact anchors where the sample was at
 //! the previous converged pose, so friction resists the motion made since then, and only that.
 //!
-//! Within one solve the cap `mu * N` uses a stored normal force per sample (the solver iterates
-//! the cap to the converged `N`, see [`crate::equilibrium`]). With the cap fixed, every force here
-//! is the gradient of an energy (`k d^2 / 2` for the normal spring, a Huber function of the
-//! tangential stretch for friction), so each equilibrium is an energy minimum that a line search
-//! on the energy reaches robustly.
+//! The cap is `mu` times the sample's normal force at the current pose (the exact law). For the
+//! solver's fallback it can instead be held at the previous sub-step's value: then every force
+//! here is the gradient of an energy (`k d^2 / 2` for the normal spring, a Huber function of the
+//! tangential stretch for friction), and each equilibrium an energy minimum that a line search
+//! reaches robustly (see [`crate::equilibrium`]).
 
 use crate::hole::{Feature, Hole};
 use crate::peg::Peg;

@@ -4,14 +4,22 @@
 //! `K (x_c - x)` (acting at the compliance centre), the contact wrench `W_c(x)` and the peg's weight
 //! balance: `K (x_c - x) + W_c(x) + W_g = 0`, written about the peg tip.
 //!
-//! Solved by damped Newton with the consistent tangent: the holder's stiffness (with the geometric
-//! term of its turning lever) plus each contact's `G^T K_i G`, where `K_i` is the exact derivative
-//! of the penalty-and-friction law (the spring for a sticking sample; for a sliding one, the
-//! normal spring, the friction's dependence on it and the turning of the slip direction). Sliding
-//! makes the tangent non-symmetric, so it is solved by LU.
+//! Each sub-step is solved by damped Newton from the previous equilibrium (a warm start) with the
+//! consistent tangent: the holder's stiffness (with the geometric term of its turning lever) plus
+//! each contact's `G^T K_i G`, `K_i` the exact derivative of the penalty-and-friction law (the
+//! spring for a sticking sample; for a sliding one the normal spring, the friction cap's growth
+//! with it and the turning of the slip direction). Sliding makes it non-symmetric: LU.
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
-//! overshooting; a sub-step that still does not converge is halved (continuation). Everything is
-//! deterministic: no randomness, fixed iteration order.
+//! overshooting. It converges in two to four iterations in the common case.
+//!
+//! When it does not, the sub-step is solved again in two phases: first with every friction cap
+//! held at the previous sub-step's value, where each force is an energy gradient, the tangent is
+//! symmetric positive definite and an Armijo line search on the energy cannot fail (a contact that
+//! a rejected full step ran into is added to the next tangent, so Newton stops crawling towards
+//! it); then the exact law from there. A sub-step that still fails is halved, up to six times
+//! (continuation); as a last resort the best iterate is kept and counted in
+//! [`SolverStats::unconverged`](crate::SolverStats). Deterministic throughout: no randomness,
+//! fixed iteration order, so the same inputs give bit-identical results.
 
 use crate::contact::{BodyPose, ContactModel, Memory, add_point_stiffness, skew};
 use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};

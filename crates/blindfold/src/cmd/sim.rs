@@ -180,3 +180,54 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     let _ = std::io::stderr().flush();
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(subcommand)]
+        cmd: SimCommand,
+    }
+
+    #[test]
+    fn pose_takes_negative_numbers_in_mm_and_degrees() {
+        let cli =
+            Cli::try_parse_from(["blindfold", "probe", "--geometry", "square", "--pose", "-1,0,-2.5,0,0,-3"]).unwrap();
+        match cli.cmd {
+            SimCommand::Probe(a) => {
+                assert_eq!(a.pose, [-1.0, 0.0, -2.5, 0.0, 0.0, -3.0]);
+                assert_eq!(a.geometry, Geometry::Square);
+                assert!(!a.json && !a.noise);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn pose_needs_six_numbers() {
+        assert!(parse_pose("1,2,3").is_err());
+        assert!(parse_pose("1,2,3,4,5,x").is_err());
+    }
+
+    #[test]
+    fn sweep_arguments_parse() {
+        let cli = Cli::try_parse_from(["blindfold", "sweep", "--depth-mm", "3", "--range-mm", "1", "--step-mm", "0.5"])
+            .unwrap();
+        assert!(matches!(cli.cmd, SimCommand::Sweep(SweepArgs { depth_mm: 3.0, .. })));
+    }
+
+    #[test]
+    fn probe_json_is_one_object_with_the_agreed_keys() {
+        let mut cell = open(config(&None, false).unwrap(), Geometry::Circular).unwrap();
+        let r = cell.probe(&Pose { x_m: -1e-3, z_m: -3.5e-3, ..Pose::default() }).unwrap();
+        let v = serde_json::json!({ "wrench": r.wrench, "state": r.state, "depth_mm": r.depth_m * 1e3 });
+        let keys: Vec<&String> = v["wrench"].as_object().unwrap().keys().collect();
+        assert_eq!(keys, ["fx", "fy", "fz", "mx", "my", "mz"]);
+        assert_eq!(v["state"], "chamfer");
+        assert!(v["wrench"]["fz"].as_f64().unwrap() > 0.0, "pressed onto the chamfer: {v}");
+        assert!(v["wrench"]["fx"].as_f64().unwrap() > 0.0, "pushed back towards the axis: {v}");
+    }
+}

@@ -177,12 +177,19 @@ pub struct SimCell {
     stats: SolverStats,
 }
 
-fn geometry_slot(g: Geometry) -> usize {
+/// Where the model of `g` is cached; `None` for a cross-section this simulator does not model.
+fn known_slot(g: Geometry) -> Option<usize> {
     match g {
-        Geometry::Square => 1,
-        Geometry::RadiusedSquare => 2,
-        _ => 0,
+        Geometry::Circular => Some(0),
+        Geometry::Square => Some(1),
+        Geometry::RadiusedSquare => Some(2),
+        _ => None,
     }
+}
+
+/// The slot of the current geometry, which `begin_trial` has checked.
+fn geometry_slot(g: Geometry) -> usize {
+    known_slot(g).unwrap_or(0)
 }
 
 impl SimCell {
@@ -242,7 +249,15 @@ impl SimCell {
         );
         let peg = Peg::new(geometry, p, &config.sampling);
         let c = &config.contact;
-        ContactModel::new(hole, peg, config.sampling.edge_points, c.stiffness_n_per_m, c.tangential_ratio, c.friction)
+        ContactModel::new(
+            hole,
+            peg,
+            0.5 * p.clearance_m,
+            config.sampling.edge_points,
+            c.stiffness_n_per_m,
+            c.tangential_ratio,
+            c.friction,
+        )
     }
 
     /// The pose the robot was commanded, as it believes it (world frame): the start pose plus
@@ -641,7 +656,9 @@ impl Workcell for SimCell {
                 setup.dx_m, setup.dy_m
             )));
         }
-        let slot = geometry_slot(setup.geometry);
+        let Some(slot) = known_slot(setup.geometry) else {
+            return Err(CellError::Unsupported(format!("no model of the {} cross-section", setup.geometry)));
+        };
         if self.models[slot].is_none() {
             self.models[slot] = Some(Self::build_model(&self.config, setup.geometry));
         }

@@ -133,6 +133,8 @@ pub(crate) struct ContactModel {
     kt: f64,
     mu: f64,
     bound_r: f64,
+    /// How much the hole's cross-section is grown from the peg's: half the clearance, m.
+    grow_m: f64,
 }
 
 #[inline]
@@ -159,13 +161,13 @@ pub(crate) fn add_point_stiffness(out: &mut Matrix6<f64>, kp: &Matrix3<f64>, r: 
 }
 
 impl ContactModel {
-    pub fn new(hole: Hole, peg: Peg, edge_points: usize, k: f64, tangential_ratio: f64, mu: f64) -> Self {
+    pub fn new(hole: Hole, peg: Peg, grow_m: f64, edge_points: usize, k: f64, tangential_ratio: f64, mu: f64) -> Self {
         let [level, z] = hole.wall_edge_centre();
         let edges: Vec<Vector3<f64>> =
             boundary_loop(hole.shape(), level, edge_points).into_iter().map(|p| Vector3::new(p[0], p[1], z)).collect();
         let edge_class = vec![if hole.chamfer_width_m() > 0.0 { Class::Wall } else { Class::TopFace }; edges.len()];
         let bound_r = peg.shape().bounding_radius();
-        ContactModel { hole, peg, edges, edge_class, k, kt: k * tangential_ratio, mu, bound_r }
+        ContactModel { hole, peg, edges, edge_class, k, kt: k * tangential_ratio, mu, bound_r, grow_m }
     }
 
     pub fn memory(&self) -> Memory {
@@ -209,36 +211,53 @@ impl ContactModel {
             return;
         }
         let r_prev = prev.rotation();
-        for (i, q) in self.peg.points.iter().enumerate() {
-            let qv = Vector3::new(q[0], q[1], q[2]);
-            let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
-            if z >= 0.0 {
+        // Per level (rim, ring, face): skip it whole if it is above the block, or if it lies
+        // inside the hole clear of the wall: every sample q of a level at height h sits at
+        // p = c + (R - I) q_xy + q_xy with c the level's centre, and the peg's 2-D distance is
+        // 1-Lipschitz, so s_peg(p) <= |c_xy| + |R - I| r_bound; the hole is the peg grown by the
+        // half clearance, so below that no sample can touch.
+        let tilt = (r[(2, 0)] * r[(2, 0)] + r[(2, 1)] * r[(2, 1)]).sqrt();
+        let turn = 2.0 * (0.5 * pose.q.angle()).sin();
+        for &(first, end, h) in &self.peg.levels {
+            let centre = t + r.column(2) * h;
+            if centre.z - self.bound_r * tilt >= 0.0 {
                 continue;
             }
-            let p = t + r * qv;
-            let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
-            let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
-            let f_n = self.k * pen.depth_m;
-            let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
-            let u = p - anchor;
-            let u_t = u - n * n.dot(&u);
-            let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
-            let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
-            let energy_j = 0.5 * f_n * pen.depth_m + e_t;
-            let class = pen.feature.into();
-            visit(&Sample {
-                point: p,
-                normal: n,
-                f_n,
-                f_t,
-                stick,
-                trial_n,
-                cap_n,
-                energy_j,
-                class,
-                edge: false,
-                index: i,
-            });
+            if (centre.x * centre.x + centre.y * centre.y).sqrt() + turn * self.bound_r < self.grow_m {
+                continue;
+            }
+            for i in first..end {
+                let q = &self.peg.points[i];
+                let qv = Vector3::new(q[0], q[1], q[2]);
+                let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
+                if z >= 0.0 {
+                    continue;
+                }
+                let p = t + r * qv;
+                let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
+                let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
+                let f_n = self.k * pen.depth_m;
+                let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
+                let u = p - anchor;
+                let u_t = u - n * n.dot(&u);
+                let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
+                let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+                let energy_j = 0.5 * f_n * pen.depth_m + e_t;
+                let class = pen.feature.into();
+                visit(&Sample {
+                    point: p,
+                    normal: n,
+                    f_n,
+                    f_t,
+                    stick,
+                    trial_n,
+                    cap_n,
+                    energy_j,
+                    class,
+                    edge: false,
+                    index: i,
+                });
+            }
         }
         let rt = r.transpose();
         let radius = self.hole.edge_radius_m();

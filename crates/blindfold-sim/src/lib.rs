@@ -26,6 +26,29 @@
 //!
 //! The defaults and their reasons are in [`config`].
 //!
+//! # Validation
+//! `tests/oracles.rs` compares the simulator with closed forms (Whitney 1982) and prints each
+//! measured value beside its formula (`cargo test -p blindfold-sim -- --nocapture`):
+//! free space reads exactly zero after the tare; a centred peg reaches 3/4 depth with no lateral
+//! force; offsets below the 0.05 mm radial clearance never touch; mirrored poses give mirrored
+//! wrenches (to the solver tolerance); a peg sliding on the chamfer carries
+//! `F_ax / F_lat = (tan a + mu) / (1 - mu tan a)`; one sliding on the wall `F_x / F_z = 1 / mu`
+//! and `M = mu r N`; two-point contact begins `c D / theta` below the wall's top and the peg
+//! wedges, staying stuck when released, exactly when that depth is below `mu D`; a square peg with
+//! an orientation error feels a restoring `mz`. `tests/closed_loop.rs` shows a plain force-guided
+//! rule inserting every Table 1 offset of every geometry; `tests/properties.rs` that no random
+//! trial or motion sequence yields NaN.
+//!
+//! # Performance
+//! One controller step (a 0.5 mm motion in two sub-steps, the equilibrium, a sensor read) in
+//! one-point contact costs about 35 microseconds at the default sampling (500 peg samples and 96
+//! edge samples), about 28,000 steps per second on one core, and 1.4 microseconds in free space
+//! (`benches/step.rs`). The cost is linear in the number of samples (about 9 ns per sample per
+//! Newton evaluation, some nine evaluations per step), plus a fixed part.
+//! The speed comes from the analytic distance fields, the warm start from the previous
+//! equilibrium, a Newton that converges in two to four iterations, and broad phases that skip
+//! samples above the block or surely inside the hole without computing a distance.
+//!
 //! ```
 //! use blindfold_core::{Geometry, TrialSetup, Workcell};
 //! use blindfold_sim::{SimCell, SimConfig};

@@ -26,6 +26,9 @@ pub struct Peg {
     pub points: Vec<[f64; 3]>,
     /// Where each sample lies.
     pub sites: Vec<PegSite>,
+    /// Runs of samples at one height above the tip: `(first, end, height_m)`, for the broad
+    /// phase (rim, each wall ring, bottom face).
+    pub levels: Vec<(usize, usize, f64)>,
     /// Length, m.
     pub length_m: f64,
     /// Cross-section area, m^2.
@@ -64,20 +67,25 @@ impl Peg {
         };
         let mut points = Vec::new();
         let mut sites = Vec::new();
+        let mut levels = Vec::new();
         for p in boundary_loop(&shape, 0.0, sampling.rim_points) {
             points.push([p[0], p[1], 0.0]);
             sites.push(PegSite::Rim);
         }
+        levels.push((0, points.len(), 0.0));
         let ring = boundary_loop(&shape, 0.0, sampling.wall_points_per_ring);
         for k in 1..=sampling.wall_rings {
             let z = parts.peg_length_m * k as f64 / sampling.wall_rings as f64;
+            let first = points.len();
             for p in &ring {
                 points.push([p[0], p[1], z]);
                 sites.push(PegSite::Wall);
             }
+            levels.push((first, points.len(), z));
         }
         // A centred grid on the bottom face, kept half a spacing inside the rim (the rim has its
         // own, denser samples).
+        let first_face = points.len();
         let h = sampling.face_spacing_m;
         let n = (shape.bounding_radius() / h).ceil() as i64;
         for i in -n..=n {
@@ -89,7 +97,8 @@ impl Peg {
                 }
             }
         }
-        Peg { shape, points, sites, length_m: parts.peg_length_m, area_m2 }
+        levels.push((first_face, points.len(), 0.0));
+        Peg { shape, points, sites, levels, length_m: parts.peg_length_m, area_m2 }
     }
 
     /// The cross-section.

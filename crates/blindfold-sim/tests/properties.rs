@@ -84,3 +84,11 @@ fn trial_offsets_off_the_chamfer_are_refused() {
     let far = TrialSetup { geometry: Geometry::Circular, dx_m: 0.02, dy_m: 0.0, drz_rad: 0.0, seed: 0 };
     assert!(matches!(cell.begin_trial(&far), Err(CellError::Unsupported(_))));
 }
+
+#[test]
+fn the_cell_can_move_to_another_thread() {
+    fn send_debug<T: Send + std::fmt::Debug + 'static>(_: &T) {}
+    let cell = SimCell::new(SimConfig::default()).unwrap();
+    send_debug(&cell);
+    std::thread::spawn(move || drop(cell)).join().unwrap();
+}

@@ -261,6 +261,10 @@ impl ContactModel {
         }
         let rt = r.transpose();
         let radius = self.hole.edge_radius_m();
+        // The edge ring lies at one height: nothing to do while the whole peg is above its tube.
+        if lowest > self.hole.wall_edge_centre()[1] + radius {
+            return;
+        }
         for (j, e) in self.edges.iter().enumerate() {
             let qv = rt * (e - t);
             let Some((dist, n_peg)) = self.peg.distance([qv.x, qv.y, qv.z], radius) else { continue };

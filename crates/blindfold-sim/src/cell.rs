@@ -102,7 +102,7 @@ pub struct ContactSummary {
 }
 
 /// Solver counters since the cell was created (diagnostics).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct SolverStats {
     /// Sub-steps solved.
     pub substeps: u64,
@@ -112,6 +112,8 @@ pub struct SolverStats {
     pub bisections: u64,
     /// Sub-steps accepted unconverged at the deepest halving (the best iterate is kept).
     pub unconverged: u64,
+    /// The largest force residual of those, N.
+    pub worst_residual_n: f64,
 }
 
 /// The result of [`SimCell::probe`].
@@ -336,12 +338,10 @@ impl SimCell {
         let model = self.models[geometry_slot(self.geometry)].as_ref().expect("model built");
         let s = &self.config.solver;
         let prev = self.actual;
-        // Two phases. First the caps of the previous sub-step, held fixed: every force is then
-        // an energy gradient and the energy descent is robust far from equilibrium. Then the
-        // exact Coulomb cap mu * N at the current pose, from there: a short Newton on the
-        // residual with the consistent, non-symmetric tangent.
         // Try the exact law straight away (a short Newton on the residual from the previous
-        // equilibrium); only if that fails, go through the robust energy phase first.
+        // equilibrium); only if that fails, go through the robust energy phase first (the
+        // previous sub-step's friction caps held fixed, so every force is an energy gradient),
+        // then the exact law from there. See `equilibrium`.
         let mut solved =
             solve(model, &self.holder, &prev, &sub, &prev, &self.memory, true, s.max_iterations, s.tolerance_n);
         self.stats.iterations += solved.iterations as u64;
@@ -365,6 +365,7 @@ impl SimCell {
                 return;
             }
             self.stats.unconverged += 1;
+            self.stats.worst_residual_n = self.stats.worst_residual_n.max(solved.residual_n);
         }
         self.commit(solved.pose);
         self.target = sub;

@@ -122,6 +122,8 @@ pub(crate) struct Solved {
     pub pose: BodyPose,
     pub converged: bool,
     pub iterations: usize,
+    /// Force residual at `pose`, N.
+    pub residual_n: f64,
 }
 
 /// Damped Newton from `start` for the commanded pose `cmd`, with the friction caps in `memory`
@@ -152,7 +154,7 @@ pub(crate) fn solve(
     let mut by_energy = !implicit;
     for it in 0..max_iterations {
         if res.converged(tolerance_n) {
-            return Solved { pose, converged: true, iterations: it };
+            return Solved { pose, converged: true, iterations: it, residual_n: res.force.norm() };
         }
         let rhs = Vector6::new(res.force.x, res.force.y, res.force.z, res.moment.x, res.moment.y, res.moment.z);
         let tangent = res.stiffness + lookahead;
@@ -162,11 +164,11 @@ pub(crate) fn solve(
             Some(c) => c.solve(&rhs),
             None => match tangent.lu().solve(&rhs) {
                 Some(s) => s,
-                None => return Solved { pose, converged: false, iterations: it },
+                None => return Solved { pose, converged: false, iterations: it, residual_n: res.force.norm() },
             },
         };
         if !step.iter().all(|v| v.is_finite()) {
-            return Solved { pose, converged: false, iterations: it };
+            return Solved { pose, converged: false, iterations: it, residual_n: res.force.norm() };
         }
         // Directional derivative of the energy along the step: -r . step (< 0 for SPD K).
         let slope = -rhs.dot(&step);
@@ -204,10 +206,24 @@ pub(crate) fn solve(
                 res = r;
             }
             None if by_energy => by_energy = false,
-            None if implicit => return Solved { pose, converged: res.converged(tolerance_n), iterations: it },
-            None => return Solved { pose, converged: res.converged(tolerance_n), iterations: it },
+            None if implicit => {
+                return Solved {
+                    pose,
+                    converged: res.converged(tolerance_n),
+                    iterations: it,
+                    residual_n: res.force.norm(),
+                };
+            }
+            None => {
+                return Solved {
+                    pose,
+                    converged: res.converged(tolerance_n),
+                    iterations: it,
+                    residual_n: res.force.norm(),
+                };
+            }
         }
     }
     let converged = res.converged(tolerance_n);
-    Solved { pose, converged, iterations: max_iterations }
+    Solved { pose, converged, iterations: max_iterations, residual_n: res.force.norm() }
 }

@@ -63,4 +63,9 @@ fn table1_offsets_are_recoverable_by_a_force_guided_controller() {
         );
         assert_eq!(truth.state, ContactState::Inserted, "{} {:?}", row.geometry, row.offset_mm);
     }
+    let stats = cell.solver_stats();
+    println!("solver: {stats:?}");
+    // Every sub-step of a campaign reaches equilibrium to well below the sensor noise (0.03 N);
+    // the few that stop short of the 1e-4 N tolerance stall at the stick/slip kink of one sample.
+    assert!(stats.worst_residual_n < 3e-3, "{stats:?}");
 }

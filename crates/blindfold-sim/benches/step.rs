@@ -55,6 +55,25 @@ fn bench(c: &mut Criterion) {
         })
     });
     group.finish();
+
+    // A whole insertion, as a campaign runs it: a new trial and 50 Z- steps with a read each.
+    let mut sim = cell(SamplingConfig::default());
+    c.bench_function("trial/straight-down-50-steps", |b| {
+        b.iter(|| {
+            sim.begin_trial(&TrialSetup {
+                geometry: Geometry::Circular,
+                dx_m: -0.8e-3,
+                dy_m: -0.4e-3,
+                drz_rad: 0.0,
+                seed: 1,
+            })
+            .unwrap();
+            for _ in 0..50 {
+                sim.move_relative(&PrimitiveMotion::ZMinus.increment(&steps)).unwrap();
+                black_box(sim.read_wrench().ok());
+            }
+        })
+    });
 }
 
 criterion_group!(benches, bench);

@@ -41,10 +41,13 @@
 //!
 //! # Performance
 //! One controller step (a 0.5 mm motion in two sub-steps, the equilibrium, a sensor read) in
-//! one-point contact costs about 35 microseconds at the default sampling (500 peg samples and 96
-//! edge samples), about 28,000 steps per second on one core, and 1.4 microseconds in free space
-//! (`benches/step.rs`). The cost is linear in the number of samples (about 9 ns per sample per
-//! Newton evaluation, some nine evaluations per step), plus a fixed part.
+//! one-point contact costs 30-45 microseconds at the default sampling (500 peg samples and 96
+//! edge samples; the range is the load on a shared 2-core machine), i.e. 22,000-33,000 steps per
+//! second on one core; 0.75 microseconds in free space; a whole 50-step insertion with its
+//! trial set-up 2.8 ms, so a Table 1 campaign (about 1,500 steps) takes under 0.1 s
+//! (`benches/step.rs`). The cost grows less than linearly with the sampling density, because the
+//! broad phase skips whole rings of samples above the block: 200 samples 14 us, 600 samples
+//! 46 us, 2,000 samples 100 us, 7,400 samples 213 us per step.
 //! The speed comes from the analytic distance fields, the warm start from the previous
 //! equilibrium, a Newton that converges in two to four iterations, and broad phases that skip
 //! samples above the block or surely inside the hole without computing a distance.

@@ -69,13 +69,11 @@ pub(crate) struct Learned {
 struct Scratch {
     /// `s_j = |I ∧ w_j|`, computed once per category and input and reused for choice (eq. 2) and match (eq. 7).
     s: Vec<f64>,
-    /// Approximate `T_j` (`s_j / (alpha + |w_j|)` by a multiplication, see `kernel`); a reset category is marked
-    /// with [`RESET`]. The search order itself always uses the exact `T_j`.
+    /// Approximate `T_j` (`s_j / (alpha + |w_j|)` by a multiplication, see `kernel`).
     t: Vec<f64>,
+    /// The remaining search order after a reset: `(exact T_j, j)`, decreasing `T_j`, ties to the lowest index.
+    order: Vec<(f64, usize)>,
 }
-
-/// Marks a reset category in the scratch choice vector. `T_j >= 0` always, so no live category has this value.
-const RESET: f64 = -1.0;
 
 /// A Fuzzy ART module: complement coding, choice (eq. 2), vigilance (eq. 7), learning (eq. 11), fast learning or
 /// fast-commit slow-recode. Usable alone for clustering, and as ARTa and ARTb inside
@@ -285,14 +283,18 @@ impl FuzzyArt {
         let n = self.len();
         let m = self.dim as f64;
         // The paper's rule: committed nodes with T_j < T_u lose to the uncommitted node, which always resonates, so
-        // they are never searched. Exhaustive: every committed node is (T_j >= 0 > RESET).
+        // they are never searched. Exhaustive: every committed node is (T_j >= 0).
         let floor = match self.params.search() {
             SearchRule::Paper => self.uncommitted_choice(),
             SearchRule::Exhaustive => 0.0,
         };
-        let Scratch { s, t } = &mut self.scratch;
+        let Scratch { s, t, order } = &mut self.scratch;
         // |I ∧ w_j| once per category (reused for eq. 2 and eq. 7), the first choice J = argmax T_j (eq. 2).
-        let mut next = kernel::scores(&self.cols, self.stride, &self.denom, &self.recip, a, s, t);
+        let first = kernel::scores(&self.cols, self.stride, &self.denom, &self.recip, a, s, t);
+        let mut next = first;
+        // After the first reset the remaining candidates are visited in decreasing exact T_j, ties to the lowest
+        // index: the same order as repeating the argmax, sorted once instead of one O(n) scan per reset.
+        let mut sorted: Option<usize> = None;
         let mut rho = self.params.rho();
         let (mut vigilance_resets, mut mt_resets) = (0u32, 0u32);
         loop {
@@ -300,7 +302,6 @@ impl FuzzyArt {
                 // No node, committed (match <= 1) or not (match = 1), can pass eq. 7 any more.
                 return Search::Overflow { rho, vigilance_resets, mt_resets };
             }
-            // Candidate: the largest live T_j, ties to the lowest index (the first one came with the scores).
             let Some((j, tj)) = next else {
                 return Search::Resonance { category: None, vigilance_resets, mt_resets };
             };
@@ -310,19 +311,32 @@ impl FuzzyArt {
             }
             let match_j = s[j] / m; // |I ∧ w_J| / |I|, |I| = M (eq. 7)
             if match_j < rho {
-                t[j] = RESET;
                 vigilance_resets += 1;
-                next = kernel::next_best(&s[..n], &t[..n], &self.denom);
-                continue;
-            }
-            if accept(j) {
+            } else if accept(j) {
                 return Search::Resonance { category: Some(j), vigilance_resets, mt_resets };
+            } else {
+                // Map-field mismatch: match tracking (eq. 36); J stays reset for the rest of this input.
+                mt_resets += 1;
+                rho = match_j + mt.map_or(0.0, |mt| mt.epsilon());
             }
-            // Map-field mismatch: match tracking (eq. 36), J stays reset for the rest of this input.
-            t[j] = RESET;
-            mt_resets += 1;
-            rho = match_j + mt.map_or(0.0, |mt| mt.epsilon());
-            next = kernel::next_best(&s[..n], &t[..n], &self.denom);
+            // J is reset: on to the next candidate.
+            let pos = match sorted {
+                Some(p) => p,
+                None => {
+                    order.clear();
+                    let j_first = first.map_or(usize::MAX, |f| f.0);
+                    for (i, (&si, &di)) in s[..n].iter().zip(&self.denom[..n]).enumerate() {
+                        let ti = si / di; // exact T_i (eq. 2)
+                        if ti >= floor && i != j_first {
+                            order.push((ti, i));
+                        }
+                    }
+                    order.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+                    0
+                }
+            };
+            next = order.get(pos).map(|&(ti, i)| (i, ti));
+            sorted = Some(pos + 1);
         }
     }
 
@@ -424,7 +438,7 @@ impl FuzzyArt {
         self.denom = (0..n).map(|j| self.params.alpha() + l1(self.weights(j))).collect();
         self.denom.resize(padded, 1.0);
         self.recip = self.denom.iter().map(|d| 1.0 / d).collect();
-        self.scratch = Scratch { s: vec![0.0; padded], t: vec![0.0; padded] };
+        self.scratch = Scratch { s: vec![0.0; padded], t: vec![0.0; padded], order: Vec::new() };
     }
 }
 

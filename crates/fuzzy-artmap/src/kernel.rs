@@ -71,7 +71,7 @@ fn pass_impl<const STORE: bool>(
     s_out: &mut [f64],
     t_out: &mut [f64],
 ) -> Option<(usize, f64)> {
-    // Small dimensions get a fully unrolled chunk with the column slices hoisted out of the loop. (No closures
+    // Small dimensions (and 12: two wrenches, or a 12-way code) get a fully unrolled chunk with the column slices hoisted out of the loop. (No closures
     // here: a closure is not compiled with the caller's `target_feature` and would not be inlined.)
     match a.len() {
         1 => pass_fixed::<STORE, 1>(cols, stride, denom, recip, a, s_out, t_out),
@@ -80,7 +80,9 @@ fn pass_impl<const STORE: bool>(
         4 => pass_fixed::<STORE, 4>(cols, stride, denom, recip, a, s_out, t_out),
         5 => pass_fixed::<STORE, 5>(cols, stride, denom, recip, a, s_out, t_out),
         6 => pass_fixed::<STORE, 6>(cols, stride, denom, recip, a, s_out, t_out),
+        7 => pass_fixed::<STORE, 7>(cols, stride, denom, recip, a, s_out, t_out),
         8 => pass_fixed::<STORE, 8>(cols, stride, denom, recip, a, s_out, t_out),
+        12 => pass_fixed::<STORE, 12>(cols, stride, denom, recip, a, s_out, t_out),
         _ => pass_dyn::<STORE>(cols, stride, denom, recip, a, s_out, t_out),
     }
 }
@@ -259,8 +261,9 @@ pub(crate) fn best(cols: &[f64], stride: usize, denom: &[f64], recip: &[f64], a:
     pass_impl::<false>(cols, stride, denom, recip, a, &mut [], &mut [])
 }
 
-/// The exact `argmax T_j` among live categories after resets, from the stored `s_j` and approximate `t'_j` (a
+/// Test oracle: the exact `argmax T_j` among live categories after resets, from the stored `s_j` and approximate `t'_j` (a
 /// reset category has a negative `t'_j`); `None` when every category is reset.
+#[cfg(test)]
 pub(crate) fn next_best(s: &[f64], t: &[f64], denom: &[f64]) -> Option<(usize, f64)> {
     let max = t.iter().fold(-1.0f64, |m, &x| if x > m { x } else { m });
     if max < 0.0 {

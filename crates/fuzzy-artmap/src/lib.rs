@@ -55,7 +55,7 @@
 //! (`cols[k * stride + j]`), padded to a multiple of 8 categories with dummies that can never win, plus the
 //! precomputed denominators `alpha + |w_j|` (eq. 2) and their reciprocals. The choice of every category for one
 //! input is then a loop over chunks of 8 categories, each lane doing `2M` branch-free min/add, unrolled for
-//! `M <= 8`, which the compiler vectorises (AVX2 when the CPU has it, detected at run time, else SSE2).
+//! `M <= 8` and `M = 12`, which the compiler vectorises (AVX2 when the CPU has it, detected at run time, else SSE2).
 //! `|I ∧ w_j|` is computed once per category and input and reused for the choice (eq. 2) and the match (eq. 7).
 //! The complement-coded input is never materialised.
 //!
@@ -76,8 +76,10 @@
 //!
 //! **Paper search rule, fast.** Under [`SearchRule::Paper`] a committed category with `T_j < T_u` is never
 //! searched: the search stops at the first candidate below `T_u` and commits the uncommitted node. The first
-//! candidate comes out of the same pass that computes the `|I ∧ w_j|`; only after a reset is the stored vector
-//! scanned again.
+//! candidate comes out of the same pass that computes the `|I ∧ w_j|`; only after a reset are the remaining
+//! candidates (`T_j >= T_u` only, under the paper's rule) sorted once by decreasing exact `T_j`, ties to the lowest
+//! index, which is the order repeated argmax searches would visit, at `O(n log n)` instead of `O(n)` per reset.
+//! `tests/reference.rs` checks the whole optimised search against a textbook implementation, bit for bit.
 //!
 //! **Test mode.** Prediction picks `argmax_j T_j` over committed ARTa categories without a vigilance test (as the
 //! paper's test mode), and returns [`ArtmapError::Untrained`] when none is committed, never a sentinel index.

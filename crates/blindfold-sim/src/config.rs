@@ -414,6 +414,11 @@ impl SimConfig {
     /// Net Z- steps of `linear_step_m` from the start pose that bring the tip (free of any
     /// compliance) to the target depth: `(start height + target depth) / step`, rounded. With the
     /// defaults and a 0.5 mm step this is the paper's 50 (1 mm + 24 mm = 25 mm).
+    ///
+    /// The commanded pose is what these steps reach. The actual tip lags it by the holder's axial
+    /// deflection, `F_z / k_z` (0.1 mm under 4 N of friction), so a peg that slides down a wall
+    /// is just short of [`ContactState::Inserted`](blindfold_core::ContactState) after exactly
+    /// this many steps, as a real one would be.
     pub fn steps_to_target(&self, linear_step_m: f64) -> usize {
         ((self.robot.start_height_m + self.target_depth_m()) / linear_step_m).round() as usize
     }

@@ -306,3 +306,38 @@ fn tilted_peg_wedges_past_the_predicted_angle() {
         }
     }
 }
+
+/// Quasi-static free space: the peg hangs in the holder, sagging by its weight over the axial
+/// stiffness.
+#[test]
+fn free_peg_sags_by_its_weight_over_the_holder_stiffness() {
+    let mut c = cell(quiet(), Geometry::Square, 0.0, 0.0);
+    down(&mut c, 0.5);
+    let weight = 2700.0 * 0.025 * 0.025 * 0.032 * 9.80665;
+    let sag = c.commanded_pose().z_m - c.actual_pose().z_m;
+    println!("sag {:.4} um, weight / k_z = {:.4} um", sag * 1e6, weight / 4e4 * 1e6);
+    assert!(rel(sag, weight / 4e4) < 1e-6);
+}
+
+/// The trial's orientation offset turns the hole, not the peg: a square peg lowered into a hole
+/// turned by -1 degree stands +1 degree off it and feels the restoring moment mz < 0.
+#[test]
+fn trial_orientation_offset_turns_the_hole() {
+    let mut c = SimCell::new(quiet()).unwrap();
+    c.begin_trial(&TrialSetup {
+        geometry: Geometry::Square,
+        dx_m: 0.0,
+        dy_m: 0.0,
+        drz_rad: 1f64.to_radians(),
+        seed: 1,
+    })
+    .unwrap();
+    assert!((c.actual_pose_in_hole().rz_rad - 1f64.to_radians()).abs() < 1e-12);
+    assert!(c.actual_pose().rz_rad.abs() < 1e-12, "the robot believes it is aligned");
+    for _ in 0..11 {
+        c.move_relative(&PrimitiveMotion::ZMinus.increment(&steps())).unwrap();
+    }
+    let w = c.read_wrench().unwrap();
+    println!("square in a hole turned by -1 deg: mz = {:+.4} N m", w.mz_nm);
+    assert!(w.mz_nm < -0.01, "{w:?}");
+}

@@ -124,6 +124,9 @@ pub struct ContactConfig {
 #[serde(deny_unknown_fields, default)]
 pub struct SamplingConfig {
     /// Points on the bottom rim of the peg. Default 96 (0.8 mm apart on the 25 mm circle).
+    /// Between two samples a curved rim can sink `r (1 - cos(pi / n))` into a wall before a
+    /// sample touches: 6.7 micrometres here, an eighth of the 50 micrometre radial gap; each
+    /// doubling of `n` divides it by four (straight edges have no such error).
     pub rim_points: usize,
     /// Rings of points on the peg's side wall above the rim. Default 8 (4 mm apart).
     pub wall_rings: usize,

@@ -454,6 +454,16 @@ mod tests {
         assert!(serde_json::from_str::<SimConfig>(r#"{"extra": 1}"#).is_err());
     }
 
+    #[test]
+    fn toml_round_trip_as_the_cli_reads_it() {
+        let c = SimConfig::default();
+        let text = toml::to_string(&c).unwrap();
+        assert_eq!(toml::from_str::<SimConfig>(&text).unwrap(), c);
+        let partial: SimConfig = toml::from_str("[holder]\nstiffness_n_per_m = [1e4, 1e4, 2e4]\n").unwrap();
+        assert_eq!(partial.holder.stiffness_n_per_m, [1e4, 1e4, 2e4]);
+        assert!(toml::from_str::<SimConfig>("[sensor]\nrange = 3\n").is_err());
+    }
+
     fn rejected(f: impl FnOnce(&mut SimConfig)) -> &'static str {
         let mut c = SimConfig::default();
         f(&mut c);

@@ -11,6 +11,9 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+/// Polling interval while waiting for a reply: bounds how late a reply can be noticed.
+const POLL: Duration = Duration::from_micros(20);
+
 /// Settings of the robot emulator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotEmulatorSettings {
@@ -158,6 +161,8 @@ impl RobotEmulator {
         cell: Arc<Mutex<W>>,
     ) -> std::io::Result<RobotEmulator> {
         let socket = UdpSocket::bind(settings.bind)?;
+        // Polled: a socket read timeout would be rounded up to the kernel's tick.
+        socket.set_nonblocking(true)?;
         let local = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));
         let cap = if settings.record_round_trips { settings.cycles.unwrap_or(0) as usize } else { 0 };
@@ -293,9 +298,6 @@ fn clock<W: Workcell + Send>(
             if left.is_zero() {
                 break;
             }
-            if socket.set_read_timeout(Some(left.max(Duration::from_micros(50)))).is_err() {
-                break;
-            }
             match socket.recv_from(&mut buf) {
                 Ok((n, from)) if from == s.target => match SensorReply::parse(&buf[..n], &s.sentype) {
                     Ok(r) if r.ipoc == ipoc => {
@@ -306,7 +308,9 @@ fn clock<W: Workcell + Send>(
                     Err(_) => bad += 1,
                 },
                 Ok(_) => bad += 1,
-                Err(_) => {}
+                // Nothing yet: poll again shortly. (A socket read timeout would be rounded up to
+                // the kernel's tick, several ms, far coarser than the cycle.)
+                Err(_) => std::thread::sleep(left.min(POLL)),
             }
         }
         k += 1;

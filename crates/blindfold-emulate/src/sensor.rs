@@ -114,6 +114,7 @@ impl SensorEmulator {
             return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "rate_hz must be in (0, 10000]"));
         }
         let socket = UdpSocket::bind(settings.listen)?;
+        socket.set_nonblocking(true)?;
         let rdt_addr = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));
         let control =
@@ -234,11 +235,11 @@ fn stream<W: Workcell + Send>(
     let mut next = Instant::now();
     let mut req = [0u8; 64];
     while !stop.load(Ordering::Relaxed) {
-        // Serve requests until the next sample is due.
-        let wait =
-            if client.is_some() { next.saturating_duration_since(Instant::now()) } else { Duration::from_millis(20) };
-        let _ = socket.set_read_timeout(Some(wait.max(Duration::from_micros(50))));
-        if let Ok((n, from)) = socket.recv_from(&mut req) {
+        // Serve every pending request (non-blocking), then sleep until the next sample is due.
+        // (A socket read timeout would be rounded up to the kernel's tick, several ms.)
+        let mut served = false;
+        while let Ok((n, from)) = socket.recv_from(&mut req) {
+            served = true;
             let mut ctl = control.lock().unwrap_or_else(|p| p.into_inner());
             ctl.stats.requests += 1;
             match Request::decode(&req[..n]) {
@@ -265,12 +266,20 @@ fn stream<W: Workcell + Send>(
                     }
                 },
             }
+        }
+        if client.is_none() {
+            if !served {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            continue;
+        }
+        let now = Instant::now();
+        if now < next {
+            // Short naps so that requests (stop, bias) are still served promptly.
+            std::thread::sleep((next - now).min(Duration::from_micros(500)));
             continue;
         }
         let Some(to) = client else { continue };
-        if Instant::now() < next {
-            continue;
-        }
         next += period;
         if Instant::now() > next + period * 10 {
             next = Instant::now(); // far behind (loaded machine): do not burst

@@ -13,6 +13,9 @@ use std::path::PathBuf;
 pub enum CellKind {
     /// The embedded quasi-static simulator (`blindfold-sim`).
     Sim,
+    /// A real cell: a KUKA robot streamed over RSI (`--robot-listen`) and an ATI Net F/T over
+    /// RDT (`--netft`); or their emulators (`blindfold emulate`).
+    Rsi,
 }
 
 /// Options that choose and configure the cell.
@@ -25,6 +28,9 @@ pub struct CellArgs {
     /// absent.
     #[arg(long = "sim-config", value_name = "FILE.toml")]
     pub sim_config: Option<PathBuf>,
+    /// The hardware cell's settings (`--cell rsi`).
+    #[command(flatten)]
+    pub rsi: RsiCellArgs,
 }
 
 /// Reads the simulator configuration `args` names, or the defaults.
@@ -47,5 +53,190 @@ pub fn open_cell(args: &CellArgs) -> anyhow::Result<Box<dyn Workcell + Send>> {
             let cell = SimCell::new(config).context("starting the simulator")?;
             Ok(Box::new(cell))
         }
+        CellKind::Rsi => Ok(Box::new(open_network_cell(&args.rsi)?)),
+    }
+}
+
+// ---- The hardware cell (`--cell rsi`): KUKA RSI + ATI Net F/T. -------------------------------
+
+/// Settings of the hardware cell: the RSI streamer (the robot's side) and the Net F/T client.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RsiCellArgs {
+    /// Where the PC listens for the robot's RSI datagrams: the `IP_NUMBER` and `PORT` of the
+    /// robot's RSI Ethernet configuration (e.g. 192.168.1.100:49152; 127.0.0.1:PORT for the
+    /// emulator).
+    #[arg(long, value_name = "IP:PORT")]
+    pub robot_listen: Option<std::net::SocketAddr>,
+    /// The robot controller's IP; datagrams from other addresses are ignored. Defaults to the
+    /// `--robot-listen` IP when that is loopback (the emulator).
+    #[arg(long, value_name = "IP")]
+    pub robot_ip: Option<std::net::IpAddr>,
+    /// SENTYPE of the RSI configuration (`<Sen Type=...>`).
+    #[arg(long, default_value = "ImFree")]
+    pub sentype: String,
+    /// The robot's RSI cycle, ms (4 with IPO_FAST, 12 in IPO mode).
+    #[arg(long, default_value_t = 4.0)]
+    pub rsi_cycle_ms: f64,
+    /// Largest translation correction per cycle, mm: keep it below the robot's RSI limits.
+    #[arg(long, default_value_t = 0.1)]
+    pub rsi_max_mm_per_cycle: f64,
+    /// Largest rotation correction per cycle, degrees.
+    #[arg(long, default_value_t = 0.1)]
+    pub rsi_max_deg_per_cycle: f64,
+    /// The robot is stopped (fault) after this long without a datagram, ms.
+    #[arg(long, default_value_t = 100)]
+    pub rsi_watchdog_ms: u64,
+    /// How long to wait for the robot to start streaming, s.
+    #[arg(long, default_value_t = 10.0)]
+    pub rsi_connect_timeout_s: f64,
+    /// The Net F/T's RDT address (its IP, port 49152).
+    #[arg(long, value_name = "IP:PORT")]
+    pub netft: Option<std::net::SocketAddr>,
+    /// Where to read the calibration (READCALINFO, TCP); default the `--netft` IP, port 49151.
+    #[arg(long, value_name = "IP:PORT")]
+    pub netft_calib: Option<std::net::SocketAddr>,
+    /// Give the calibration instead of reading it: force units, torque units, counts per force
+    /// unit, counts per torque unit (e.g. `2,3,1000000,1000000` for N, N m), as on the sensor's
+    /// web page.
+    #[arg(long, value_name = "FU,TU,CPF,CPT")]
+    pub netft_calibration: Option<String>,
+    /// Use buffered RDT streaming (several records per datagram).
+    #[arg(long)]
+    pub netft_buffered: bool,
+    /// Force range of the sensor, N: a reading at the range is reported as saturated (default
+    /// 15 lbf, the paper's sensor).
+    #[arg(long, default_value_t = 15.0 * 4.448_221_615_260_5)]
+    pub netft_range_n: f64,
+    /// Torque range of the sensor, N m (default 50 lbf in).
+    #[arg(long, default_value_t = 50.0 * 4.448_221_615_260_5 * 0.0254)]
+    pub netft_range_nm: f64,
+    /// The sensor is faulted when no sample, or no new `ft_sequence`, arrived for this long, ms.
+    #[arg(long, default_value_t = 100)]
+    pub netft_stale_ms: u64,
+}
+
+fn netft_calibration(s: &str) -> anyhow::Result<blindfold_netft::Calibration> {
+    let v: Vec<u32> = s
+        .split(',')
+        .map(|x| x.trim().parse::<u32>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--netft-calibration `{s}`: expected FU,TU,CPF,CPT integers"))?;
+    let [fu, tu, cpf, cpt] = v[..] else {
+        anyhow::bail!("--netft-calibration `{s}`: expected four values FU,TU,CPF,CPT");
+    };
+    let code = |x: u32| u8::try_from(x).unwrap_or(0);
+    Ok(blindfold_netft::Calibration::new(code(fu), code(tu), cpf, cpt)?)
+}
+
+/// Opens the hardware cell: binds the RSI streamer, connects to the Net F/T (calibration, start
+/// streaming), then waits for the robot to start streaming.
+pub fn open_network_cell(a: &RsiCellArgs) -> anyhow::Result<NetworkCell> {
+    use blindfold_netft::{CalibrationSource, NetFtSensor, NetFtSettings, StreamMode};
+    use blindfold_rsi::{RsiRobot, RsiSettings};
+    use std::time::Duration;
+    let listen = a.robot_listen.context("--cell rsi needs --robot-listen IP:PORT (where the robot sends RSI)")?;
+    let netft = a.netft.context("--cell rsi needs --netft IP:PORT (the Net F/T's RDT address, port 49152)")?;
+    let robot_ip = match (a.robot_ip, listen.ip().is_loopback()) {
+        (Some(ip), _) => ip,
+        (None, true) => listen.ip(),
+        (None, false) => anyhow::bail!("--cell rsi: give --robot-ip, the robot controller's address"),
+    };
+    if !(a.rsi_cycle_ms.is_finite() && a.rsi_cycle_ms > 0.0) {
+        anyhow::bail!("--rsi-cycle-ms {}: must be > 0", a.rsi_cycle_ms);
+    }
+    if !(a.rsi_connect_timeout_s.is_finite() && a.rsi_connect_timeout_s > 0.0) {
+        anyhow::bail!("--rsi-connect-timeout-s {}: must be > 0", a.rsi_connect_timeout_s);
+    }
+    let rsi = RsiSettings {
+        listen,
+        robot_ip,
+        robot_port: None,
+        sentype: a.sentype.clone(),
+        cycle: Duration::from_secs_f64(a.rsi_cycle_ms / 1000.0),
+        max_mm_per_cycle: a.rsi_max_mm_per_cycle,
+        max_deg_per_cycle: a.rsi_max_deg_per_cycle,
+        watchdog: Duration::from_millis(a.rsi_watchdog_ms),
+        connect_timeout: Duration::from_secs_f64(a.rsi_connect_timeout_s),
+        ..RsiSettings::default()
+    }
+    .check()?;
+    let robot = RsiRobot::start(rsi).with_context(|| format!("listening for the robot on {listen}"))?;
+    let calibration = match &a.netft_calibration {
+        Some(s) => CalibrationSource::Fixed(netft_calibration(s)?),
+        None => CalibrationSource::Query(
+            a.netft_calib.unwrap_or_else(|| std::net::SocketAddr::new(netft.ip(), blindfold_netft::CALIB_PORT)),
+        ),
+    };
+    let (f, t) = (a.netft_range_n, a.netft_range_nm);
+    let sensor = NetFtSensor::connect(NetFtSettings {
+        calibration,
+        mode: if a.netft_buffered { StreamMode::Buffered } else { StreamMode::Realtime },
+        stale_after: Duration::from_millis(a.netft_stale_ms),
+        range: Some([f, f, f, t, t, t]),
+        ..NetFtSettings::new(netft)
+    })
+    .with_context(|| format!("connecting to the Net F/T at {netft}"))?;
+    robot
+        .wait_connected(Duration::from_secs_f64(a.rsi_connect_timeout_s))
+        .with_context(|| format!("waiting for the robot's RSI datagrams on {listen}"))?;
+    Ok(NetworkCell { robot, sensor, fault: None })
+}
+
+/// The hardware cell: the robot over RSI and the sensor over Net F/T, joined into a
+/// [`Workcell`].
+///
+/// - `begin_trial` streams the robot back to where streaming started (undoing every correction,
+///   out along z first when below the start) and re-biases the sensor in free space. The trial's
+///   offset is physical here: it cannot be set by software, so it is ignored (the emulator sets
+///   it with its own `--offset`).
+/// - A device fault of the sensor (status word, stale, dropout, link error) latches: no motion
+///   is accepted afterwards, not even to start the next trial, because nothing senses the
+///   contact any more. Saturation does not latch: the controller stops on it, and the next trial
+///   may retract.
+#[derive(Debug)]
+pub struct NetworkCell {
+    /// The robot.
+    pub robot: blindfold_rsi::RsiRobot,
+    /// The sensor.
+    pub sensor: blindfold_netft::NetFtSensor,
+    fault: Option<String>,
+}
+
+impl NetworkCell {
+    fn refuse(&self) -> Result<(), blindfold_core::CellError> {
+        match &self.fault {
+            Some(f) => Err(blindfold_core::CellError::Fault(format!("halted after a sensor fault: {f}"))),
+            None => Ok(()),
+        }
+    }
+}
+
+impl blindfold_core::Robot for NetworkCell {
+    fn move_relative(&mut self, increment: &blindfold_core::PoseIncrement) -> Result<(), blindfold_core::CellError> {
+        self.refuse()?;
+        self.robot.move_relative(increment)
+    }
+}
+
+impl blindfold_core::ForceSensor for NetworkCell {
+    fn read_wrench(&mut self) -> Result<blindfold_core::Wrench, blindfold_core::CellError> {
+        use blindfold_core::CellError;
+        self.refuse()?;
+        let r = self.sensor.read_wrench();
+        if let Err(e @ (CellError::Fault(_) | CellError::Timeout { .. } | CellError::Io(_) | CellError::Protocol(_))) =
+            &r
+        {
+            self.fault = Some(e.to_string());
+        }
+        r
+    }
+}
+
+impl Workcell for NetworkCell {
+    fn begin_trial(&mut self, _setup: &blindfold_core::TrialSetup) -> Result<(), blindfold_core::CellError> {
+        self.refuse()?;
+        self.robot.return_to_start()?;
+        self.sensor.bias()?;
+        Ok(())
     }
 }

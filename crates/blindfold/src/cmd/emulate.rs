@@ -130,8 +130,13 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
         Calibration::new(args.force_units, args.torque_units, args.counts_per_force, args.counts_per_torque)?;
 
     let mut sim = blindfold_sim::SimCell::new(blindfold_sim::SimConfig::default())?;
-    let setup =
-        TrialSetup { geometry: args.geometry, dx_m: dx * 1e-3, dy_m: dy * 1e-3, drz_rad: drz.to_radians(), seed: args.seed };
+    let setup = TrialSetup {
+        geometry: args.geometry,
+        dx_m: dx * 1e-3,
+        dy_m: dy * 1e-3,
+        drz_rad: drz.to_radians(),
+        seed: args.seed,
+    };
     sim.begin_trial(&setup).context("setting up the simulated part")?;
     let cell = Arc::new(Mutex::new(sim));
 
@@ -195,7 +200,12 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
         s.records, s.datagrams, s.biases, s.calib_queries
     );
     if let Some(g) = gt {
-        eprintln!("peg: depth {:.2} mm, {:?}, peak contact force {:.1} N", g.depth_m * 1e3, g.state, g.peak_contact_force_n);
+        eprintln!(
+            "peg: depth {:.2} mm, {:?}, peak contact force {:.1} N",
+            g.depth_m * 1e3,
+            g.state,
+            g.peak_contact_force_n
+        );
     }
     match r.stop {
         StopReason::CyclesDone | StopReason::DurationElapsed | StopReason::Requested => Ok(()),

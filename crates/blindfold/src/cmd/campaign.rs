@@ -110,16 +110,7 @@ fn print_table(record: &CampaignRecord, with_paper: bool) {
     println!("paper = s on a 100 MHz Pentium. Alignment = motions other than Z-.");
     println!(
         "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>12} {:<4} {:<22} paper comments",
-        "#",
-        "geometry",
-        "offset (mm,mm,deg)",
-        "learn",
-        "new",
-        "align",
-        "total",
-        "time ms|s",
-        "ok",
-        "learned (ours)",
+        "#", "geometry", "offset (mm,mm,deg)", "learn", "new", "align", "total", "time ms|s", "ok", "learned (ours)",
     );
     for (i, r) in record.insertions.iter().enumerate() {
         let p = paper(i);

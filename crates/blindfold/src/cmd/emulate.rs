@@ -29,6 +29,9 @@ pub struct EmulateArgs {
     /// Seed of the simulator's random elements.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Simulator configuration (TOML, `blindfold_sim::SimConfig`); the defaults when absent.
+    #[arg(long, value_name = "FILE.toml")]
+    pub sim_config: Option<std::path::PathBuf>,
     /// Where the PC's RSI streamer listens (the robot sends its datagrams there).
     #[arg(long, value_name = "127.0.0.1:PORT", required_unless_present = "bench_latency")]
     pub rsi_target: Option<SocketAddr>,
@@ -129,7 +132,14 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     let calibration =
         Calibration::new(args.force_units, args.torque_units, args.counts_per_force, args.counts_per_torque)?;
 
-    let mut sim = blindfold_sim::SimCell::new(blindfold_sim::SimConfig::default())?;
+    let sim_config: blindfold_sim::SimConfig = match &args.sim_config {
+        None => blindfold_sim::SimConfig::default(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            toml::from_str(&text).with_context(|| format!("simulator configuration {}", path.display()))?
+        }
+    };
+    let mut sim = blindfold_sim::SimCell::new(sim_config)?;
     let setup = TrialSetup {
         geometry: args.geometry,
         dx_m: dx * 1e-3,

@@ -3,7 +3,7 @@
 //! [`Controller::insert`] is generic over `Robot + ForceSensor` only: it cannot reach the cell's
 //! ground truth or the trial's offset. It returns an [`InsertionRun`]; the campaign harness adds
 //! what only it knows (offset, ground truth) to make an
-//! [`InsertionRecord`](blindfold_core::record::InsertionRecord).
+//! [`InsertionRecord`].
 //!
 //! # End condition (section 7)
 //! "3/4 of the body of the peg inside the hole ... represented 50 motion steps in the -Z assembly
@@ -14,6 +14,10 @@
 //! bookkeeping: about 50 Z- net of the Z+ retreats. Lateral and angular motions do not change the
 //! count. A step budget (`step_budget`, default 300 motions) ends a run that does not get there:
 //! that is a failure.
+//!
+//! # Trace wrenches
+//! The wrenches in the trace are the ones the controller used: tared if `sensor.tare` is on, and
+//! with moments about the tool centre point ([`crate::pattern`]).
 //!
 //! # Error zone
 //! A reading with `F >= F_limit` (before or after a motion) stops the insertion at once, learns

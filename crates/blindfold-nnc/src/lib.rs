@@ -11,10 +11,18 @@
 //! - **Patterns** ([`pattern`], section 5.1): each component scaled from its sensor range to
 //!   `[0, 1]`, 0.5 = zero load; out of range is a saturation error, never clipped. The network
 //!   library complement-codes them.
+//! - **Moments about the tool centre point** ([`pattern`]): the reading is re-expressed about
+//!   the peg tip (`sensor.tool_length_m`, the F/T tool transform), the point primitive rotations
+//!   turn about, so that a moment is relieved by the rotation along it (about the sensor origin a
+//!   rotation in the hole reads a moment of the wrong sign, and every lateral push reads as a
+//!   moment through the gripper's lever arm).
 //! - **F of eq. (2)** ([`pattern`]): computed on range-normalised components and expressed in
 //!   newtons, i.e. moments are converted to forces with the characteristic length
 //!   `L = R_torque / R_force` (84.7 mm for the ±15 lbf / ±50 lbf in sensor). Each channel counts by
 //!   how close it is to its range, which is what `F_limit` protects.
+//! - **Free space** ([`selection`]): `F_before` below 3.3 N (0.05 of the range, the level at which
+//!   teaching takes a reading as the constraint's answer). Below it a contact is a graze that any
+//!   motion relieves, so eq. (1) says nothing about the motion.
 //! - **The network** ([`network`], section 4.2, 7): Fuzzy ARTMAP, ARTa on the 6-D pattern, ARTb on
 //!   a 6-D signed-direction code of the motion ([`encoding`]), the paper's parameters
 //!   (`rho_a_bar = 0.2`, `rho_map = 0.7`, `rho_b = 0.9`, fast learning, MT+) as defaults.
@@ -26,8 +34,17 @@
 //! - **End condition** ([`controller`], section 7): 50 steps in -Z counted as the *net* descent
 //!   (Z- minus Z+), or a step budget (300), which is a failure.
 //! - **PKB** ([`teach`], [`knowledge`], section 5.1, Figs. 6-7): taught automatically on any cell
-//!   through the traits; `data/pkb.json`, made on the default simulator, is embedded
-//!   ([`Pkb::shipped`]).
+//!   through the traits, each pattern being the first reading in which the constraint answers a
+//!   primitive motion with 0.05 of the range; `data/pkb.json`, made on the default simulator, is
+//!   embedded ([`Pkb::shipped`]).
+//!
+//! # Known limitation
+//! With the paper's parameters (fast learning, `rho_a_bar = 0.2`) a learned pattern grows its
+//! category's box without bound, and contact patterns all lie within a few hundredths of 0.5, so
+//! one learned chamfer contact can capture the small wall contacts in the bore: the controller
+//! then steps between the walls (X+/X-) until the step budget. On the paper's Table 1 offsets
+//! this does not happen (22/22 inserted); on random offsets it often does, while the PKB alone
+//! inserts (see the campaign's `--protocol random`).
 //! - **EKB** ([`ekb`]): the pairs with provenance and the trained network, saved atomically after
 //!   every insertion with a schema version and a CRC-32; a corrupt file is an error and is never
 //!   overwritten.

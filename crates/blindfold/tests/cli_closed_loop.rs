@@ -10,8 +10,7 @@ fn blindfold() -> Command {
 }
 
 fn run(cmd: &mut Command) -> Output {
-    let out = cmd.output().expect("the binary runs");
-    out
+    cmd.output().expect("the binary runs")
 }
 
 fn text(b: &[u8]) -> String {
@@ -110,7 +109,7 @@ fn killing_a_campaign_leaves_a_loadable_ekb_that_lost_at_most_the_insertion_in_p
     let (ok, show) = ekb_show(&ekb);
     assert!(ok, "the EKB left by a killed campaign loads: {show}");
     let (done, learned) = ekb_counts(&show);
-    assert!(done >= 1 && done <= 22, "{show}");
+    assert!((1..=22).contains(&done), "{show}");
     if !status.success() {
         assert!(done < 22, "killed before the end");
     }

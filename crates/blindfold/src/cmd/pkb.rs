@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 /// `blindfold pkb` subcommands.
 #[derive(Debug, clap::Subcommand)]
+#[allow(clippy::large_enum_variant)] // Parsed once per process; boxing buys nothing.
 pub enum PkbCommand {
     /// Teach the 12-pattern PKB on a cell by pressing the peg against the parts (section 5.1).
     /// `blindfold pkb teach` regenerates the default PKB shipped as data/pkb.json.

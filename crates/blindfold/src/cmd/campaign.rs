@@ -109,7 +109,7 @@ fn print_table(record: &CampaignRecord, with_paper: bool) {
     );
     println!("paper = s on a 100 MHz Pentium. Alignment = motions other than Z-.");
     println!(
-        "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>12} {:<4} {:<22} paper comments",
+        "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>13} {:<4} {:<22} paper comments",
         "#", "geometry", "offset (mm,mm,deg)", "learn", "new", "align", "total", "time ms|s", "ok", "learned (ours)",
     );
     for (i, r) in record.insertions.iter().enumerate() {
@@ -119,11 +119,11 @@ fn print_table(record: &CampaignRecord, with_paper: bool) {
             None => format!("{ours:>3}"),
         };
         let time = match p {
-            Some(p) => format!("{:>5.2} | {:<4.2}", r.processing_time_s * 1e3, p.processing_time_s),
-            None => format!("{:>5.2}", r.processing_time_s * 1e3),
+            Some(p) => format!("{:>6.3} | {:<4.2}", r.processing_time_s * 1e3, p.processing_time_s),
+            None => format!("{:>6.3}", r.processing_time_s * 1e3),
         };
         println!(
-            "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>12} {:<4} {:<22} {}",
+            "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>13} {:<4} {:<22} {}",
             r.index,
             r.geometry.name(),
             format!("({:.2}, {:.2}, {:.1})", r.offset_mm[0], r.offset_mm[1], r.offset_deg),

@@ -504,9 +504,21 @@ impl SimCell {
     /// in 0.1 mm steps with the full equilibrium and friction solve, and reports the sensor
     /// reading there. This is what the robot would feel after a vertical approach to that pose.
     /// The cell starts a fresh trial (same geometry, no offset, seed 0) for every probe.
+    ///
+    /// Rejected: a pose that is not finite, and a tip deeper below the top face than the peg is
+    /// long (the gripper would have entered the block, which is not modelled; the approach from
+    /// above would also take an unbounded number of 0.1 mm steps). A reading that comes out not
+    /// finite is an error, never a wrench with NaN in it.
     pub fn probe(&mut self, pose: &Pose) -> Result<ProbeResult, SimError> {
         if !pose.components().iter().all(|v| v.is_finite()) {
             return Err(SimError::InvalidPose(format!("{pose:?}")));
+        }
+        let peg_length_m = self.config.parts.peg_length_m;
+        if -pose.z_m > peg_length_m {
+            return Err(SimError::InvalidPose(format!(
+                "tip depth {} m is more than the peg's length {peg_length_m} m: the gripper would enter the block",
+                -pose.z_m
+            )));
         }
         self.begin_trial(&TrialSetup { geometry: self.geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed: 0 })?;
         let goal = pose.to_body();
@@ -524,6 +536,9 @@ impl SimCell {
         }
         self.commanded = goal;
         let raw = self.raw_reading();
+        if let Some(i) = (0..6).find(|&i| !raw[i].is_finite()) {
+            return Err(SimError::Cell(CellError::InvalidReading { component: COMPONENT_NAMES[i], value: raw[i] }));
+        }
         let values: [f64; 6] = std::array::from_fn(|i| raw[i] - self.tare[i]);
         let saturated = (0..6).find(|&i| raw[i].abs() >= self.range(i)).map(|i| COMPONENT_NAMES[i]);
         Ok(ProbeResult {
@@ -534,6 +549,10 @@ impl SimCell {
         })
     }
 }
+
+/// Most grid points [`SimCell::sweep`] probes (a 317 x 317 grid): each probe is a full approach
+/// from above, milliseconds of solving, so this is already minutes of work.
+pub const MAX_SWEEP_POINTS: usize = 100_000;
 
 /// One grid point of [`SimCell::sweep`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -550,13 +569,26 @@ impl SimCell {
     /// Probes a square grid of lateral offsets `-range..=range` (step `step_m`, m) at the commanded
     /// tip depth `depth_m` below the top face, peg aligned (rotation `rz_rad` about the axis):
     /// the force field a robot feels after a vertical approach to each offset. Row-major, y outer.
+    ///
+    /// At most [`MAX_SWEEP_POINTS`] grid points: the grid size is checked before anything is
+    /// allocated or probed, so a tiny step over a wide range is an error, not an overflow.
     pub fn sweep(&mut self, depth_m: f64, range_m: f64, step_m: f64, rz_rad: f64) -> Result<Vec<SweepPoint>, SimError> {
         if !(step_m.is_finite() && step_m > 0.0 && range_m.is_finite() && range_m >= 0.0 && depth_m.is_finite()) {
             return Err(SimError::InvalidPose(format!(
                 "sweep needs finite depth, range >= 0 and step > 0 (got {depth_m}, {range_m}, {step_m})"
             )));
         }
-        let n = (range_m / step_m + 1e-9).floor() as i64;
+        // In f64 first: `range / step` can be anything up to infinity (never NaN: both are
+        // finite and step > 0).
+        let half = (range_m / step_m + 1e-9).floor();
+        let side = 2.0 * half + 1.0;
+        if side * side > MAX_SWEEP_POINTS as f64 {
+            return Err(SimError::InvalidPose(format!(
+                "a sweep of range {range_m} m in steps of {step_m} m is {side} x {side} points; at most \
+                 {MAX_SWEEP_POINTS} (use a larger step)"
+            )));
+        }
+        let n = half as i64;
         let mut out = Vec::with_capacity(((2 * n + 1) * (2 * n + 1)) as usize);
         for j in -n..=n {
             for i in -n..=n {

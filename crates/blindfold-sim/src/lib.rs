@@ -70,7 +70,7 @@ pub mod hole;
 pub mod peg;
 pub mod shape;
 
-pub use cell::{ContactSummary, Pose, ProbeResult, SimCell, SimError, SolverStats, SweepPoint};
+pub use cell::{ContactSummary, MAX_SWEEP_POINTS, Pose, ProbeResult, SimCell, SimError, SolverStats, SweepPoint};
 pub use config::{
     ContactConfig, HolderConfig, InvalidConfig, PartsConfig, RobotConfig, SamplingConfig, SensorConfig, SimConfig,
     SolverConfig,

@@ -1,0 +1,50 @@
+//! Regression tests: bad probe and sweep arguments are errors, never a panic, a hang or a NaN
+//! wrench.
+
+use blindfold_sim::{MAX_SWEEP_POINTS, Pose, SimCell, SimConfig, SimError};
+
+fn cell() -> SimCell {
+    SimCell::new(SimConfig::default()).unwrap()
+}
+
+#[test]
+fn sweep_with_a_huge_grid_is_rejected_before_allocating() {
+    let mut c = cell();
+    // 2 m in steps of 1 um: 4e12 points (used to abort on a failed allocation).
+    let err = c.sweep(2e-3, 1.0, 1e-6, 0.0).unwrap_err();
+    assert!(matches!(err, SimError::InvalidPose(_)), "{err}");
+    assert!(err.to_string().contains(&MAX_SWEEP_POINTS.to_string()), "{err}");
+    // range / step near f64::MAX (used to panic on an integer overflow).
+    assert!(c.sweep(2e-3, 1e300, 1e-300, 0.0).is_err());
+}
+
+#[test]
+fn sweep_of_a_single_point_still_works() {
+    let points = cell().sweep(2e-3, 0.0, 1e-3, 0.0).unwrap();
+    assert_eq!(points.len(), 1);
+}
+
+#[test]
+fn probe_deeper_than_the_peg_is_rejected() {
+    let mut c = cell();
+    let peg_length_m = c.config().parts.peg_length_m;
+    // 1 km down: used to loop for 1e7 approach steps.
+    let err = c.probe(&Pose { z_m: -1e3, ..Pose::default() }).unwrap_err();
+    assert!(err.to_string().contains("peg's length"), "{err}");
+    assert!(c.probe(&Pose { z_m: -1.01 * peg_length_m, ..Pose::default() }).is_err());
+    // At the peg's length it is still a valid (inserted) probe.
+    let r = c.probe(&Pose { z_m: -peg_length_m, ..Pose::default() }).unwrap();
+    assert!(r.depth_m > 0.9 * peg_length_m, "{r:?}");
+}
+
+#[test]
+fn probe_never_returns_a_non_finite_wrench() {
+    let mut c = cell();
+    // A rotation vector of 1e298 rad used to give NaN moments in an `Ok` result.
+    for rx in [1e298] {
+        match c.probe(&Pose { rx_rad: rx, ..Pose::default() }) {
+            Ok(r) => assert!(r.wrench.components().iter().all(|v| v.is_finite()), "rx {rx}: {r:?}"),
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+    }
+}

@@ -11,8 +11,11 @@ use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Polling interval while waiting for a reply: bounds how late a reply can be noticed.
-const POLL: Duration = Duration::from_micros(20);
+/// Shortest socket read timeout used while waiting for a reply. A reply that arrives wakes the
+/// wait at once, whatever the timeout; only a *missing* reply is noticed this late at worst.
+/// (Sub-millisecond read timeouts are unreliable: some kernels round them to their tick, some
+/// sandboxes treat them as "no timeout". Polling instead costs CPU the PC's streamer needs.)
+const MIN_WAIT: Duration = Duration::from_millis(1);
 
 /// Settings of the robot emulator.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,8 +164,6 @@ impl RobotEmulator {
         cell: Arc<Mutex<W>>,
     ) -> std::io::Result<RobotEmulator> {
         let socket = UdpSocket::bind(settings.bind)?;
-        // Polled: a socket read timeout would be rounded up to the kernel's tick.
-        socket.set_nonblocking(true)?;
         let local = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));
         let cap = if settings.record_round_trips { settings.cycles.unwrap_or(0) as usize } else { 0 };
@@ -298,7 +299,15 @@ fn clock<W: Workcell + Send>(
             if left.is_zero() {
                 break;
             }
+            if socket.set_read_timeout(Some(left.max(MIN_WAIT))).is_err() {
+                break;
+            }
             match socket.recv_from(&mut buf) {
+                // Past the deadline it is late, even if it is this cycle's reply.
+                Ok(_) if Instant::now() > deadline => {
+                    stale += 1;
+                    break;
+                }
                 Ok((n, from)) if from == s.target => match SensorReply::parse(&buf[..n], &s.sentype) {
                     Ok(r) if r.ipoc == ipoc => {
                         reply = Some((r, t_send.elapsed()));
@@ -308,9 +317,9 @@ fn clock<W: Workcell + Send>(
                     Err(_) => bad += 1,
                 },
                 Ok(_) => bad += 1,
-                // Nothing yet: poll again shortly. (A socket read timeout would be rounded up to
-                // the kernel's tick, several ms, far coarser than the cycle.)
-                Err(_) => std::thread::sleep(left.min(POLL)),
+                Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => break,
+                // An ICMP "port unreachable" from the PC not listening (yet): as good as no reply.
+                Err(_) => std::thread::sleep(left.min(MIN_WAIT)),
             }
         }
         k += 1;

@@ -235,7 +235,8 @@ fn bench(args: &EmulateArgs) -> anyhow::Result<()> {
     println!("cycles            {}", r.cycles);
     println!("cycle             {:.3} ms", c.as_secs_f64() * 1e3);
     println!("missed cycles     {} (replies not back within their cycle)", r.missed);
-    println!("emulator overruns {}", r.overruns);
+    println!("emulator overruns {} (the robot emulator itself more than a cycle behind)", r.overruns);
+    println!("PC late replies   {} (streamer took longer than the cycle: descheduled)", r.pc.own_late);
     println!(
         "PC reply latency  p50 {:.0} us, p99 {:.0} us (5 us histogram buckets), max {:.0} us, mean {:.1} us",
         us(r.pc.latency.quantile(0.5)),

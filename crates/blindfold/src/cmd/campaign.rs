@@ -27,6 +27,10 @@ pub struct CampaignArgs {
     /// Number of insertions of the random protocol.
     #[arg(long, default_value_t = 22)]
     pub insertions: usize,
+    /// Override the protocol's learning flags for every insertion (e.g. `--protocol random
+    /// --learning off` runs the PKB alone on random offsets).
+    #[arg(long, value_enum)]
+    pub learning: Option<super::insert::OnOff>,
     /// Seed of the run (trial noise; the random protocol's draws).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -57,10 +61,15 @@ pub struct CampaignArgs {
 pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
     let pkb = load_pkb(args.pkb.as_deref(), &cfg)?;
-    let protocol = match args.protocol {
+    let mut protocol = match args.protocol {
         ProtocolKind::Table1 => Protocol::table1(),
         ProtocolKind::Random => Protocol::random(args.insertions, args.seed),
     };
+    if let Some(l) = args.learning {
+        for p in &mut protocol.insertions {
+            p.learning = l == super::insert::OnOff::On;
+        }
+    }
     let mut cell = open_cell(&args.cell)?;
     let bar = indicatif::ProgressBar::new(protocol.insertions.len() as u64);
     bar.set_style(

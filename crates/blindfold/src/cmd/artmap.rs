@@ -189,7 +189,7 @@ fn read_csv(path: &Path, features: Option<usize>) -> anyhow::Result<Table> {
 
 /// Writes `contents` to `path` atomically: a temporary file in the same directory, flushed to disk, then renamed
 /// over `path`. A failure never leaves a half-written file at `path`.
-fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
+pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let file_name = path.file_name().with_context(|| format!("{} is not a file path", path.display()))?;
     let tmp = dir.join(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
@@ -236,14 +236,17 @@ fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
     let net = SimplifiedArtmap::from_json_str(&text).with_context(|| format!("loading {}", a.model.display()))?;
     let table = read_csv(&a.input, Some(net.dim()))?;
+    // One batch call (bit-identical to one `predict` per row, several times faster).
+    let flat: Vec<f64> = table.inputs.concat();
+    let mut predicted = vec![0i64; table.inputs.len()];
+    net.predict_batch(&flat, &mut predicted)?;
     let mut out = String::from("label\n");
     let mut right = 0usize;
-    for (i, x) in table.inputs.iter().enumerate() {
-        let p = net.predict(x)?;
-        out.push_str(&p.label.to_string());
+    for (i, &label) in predicted.iter().enumerate() {
+        out.push_str(&label.to_string());
         out.push('\n');
         if let Some(labels) = &table.labels {
-            right += usize::from(labels[i] == p.label);
+            right += usize::from(labels[i] == label);
         }
     }
     let accuracy = table.labels.as_ref().map(|l| {
@@ -289,21 +292,23 @@ fn bench(a: BenchArgs) -> anyhow::Result<()> {
     )?;
     writeln!(
         out,
-        "{:>8} {:>9} {:>10} {:>10} {:>12} {:>14}",
-        "N", "accuracy", "categories", "fit ms", "predict ms", "ns/cat/input"
+        "{:>8} {:>9} {:>10} {:>10} {:>12} {:>14} {:>14}",
+        "N", "accuracy", "categories", "fit ms", "predict ms", "ns/cat/input", "1-by-1 ms"
     )?;
     for r in &rows {
         writeln!(
             out,
-            "{:>8} {:>8.2}% {:>10} {:>10.3} {:>12.3} {:>14.3}",
+            "{:>8} {:>8.2}% {:>10} {:>10.3} {:>12.3} {:>14.3} {:>14.3}",
             r.n,
             100.0 * r.accuracy,
             r.categories,
             r.fit_ms,
             r.predict_ms,
-            r.ns_per_category_input
+            r.ns_per_category_input,
+            r.predict_one_by_one_ms
         )?;
     }
+    writeln!(out, "predict ms: one predict_batch call for the test set; 1-by-1 ms: one predict call per point")?;
     Ok(())
 }
 

@@ -71,8 +71,12 @@ pub struct SweepArgs {
 }
 
 fn parse_pose(s: &str) -> Result<[f64; 6], String> {
-    let v: Vec<f64> =
-        s.split(',').map(|x| x.trim().parse::<f64>().map_err(|e| format!("`{x}`: {e}"))).collect::<Result<_, _>>()?;
+    let number = |x: &str| match x.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("`{x}` is not a finite number")),
+        Err(e) => Err(format!("`{x}`: {e}")),
+    };
+    let v: Vec<f64> = s.split(',').map(number).collect::<Result<_, _>>()?;
     let n = v.len();
     v.try_into().map_err(|_| format!("expected 6 comma-separated numbers X,Y,Z,RX,RY,RZ (mm, degrees), got {n}"))
 }
@@ -120,12 +124,7 @@ fn probe(a: ProbeArgs) -> anyhow::Result<()> {
     };
     let r: ProbeResult = cell.probe(&pose)?;
     if a.json {
-        let out = serde_json::json!({
-            "wrench": r.wrench,
-            "state": r.state,
-            "depth_mm": r.depth_m * 1e3,
-        });
-        println!("{out}");
+        println!("{}", probe_json(&r));
     } else {
         let w = r.wrench;
         println!("state     {}", serde_json::to_value(r.state)?.as_str().unwrap_or("?"));
@@ -139,16 +138,36 @@ fn probe(a: ProbeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The `--json` output of `probe`: the wrench (N, N m), the state, the depth in mm and the
+/// saturated component (`null` when none), so a script sees the saturation the text warns about.
+fn probe_json(r: &ProbeResult) -> serde_json::Value {
+    serde_json::json!({
+        "wrench": r.wrench,
+        "state": r.state,
+        "depth_mm": r.depth_m * 1e3,
+        "saturated": r.saturated,
+    })
+}
+
 fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     let mut cell = open(config(&a.sim_config, a.noise)?, a.geometry)?;
     let points = cell.sweep(a.depth_mm * 1e-3, a.range_mm * 1e-3, a.step_mm * 1e-3, a.rz_deg.to_radians())?;
-    let sink: Box<dyn std::io::Write> = match &a.output {
-        Some(path) => Box::new(std::io::BufWriter::new(
-            std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-        )),
-        None => Box::new(std::io::stdout().lock()),
-    };
-    let mut w = csv::Writer::from_writer(sink);
+    let csv = sweep_csv(&points)?;
+    match &a.output {
+        // Atomically: a failed or interrupted run never leaves half a grid at `path`.
+        Some(path) => {
+            super::artmap::write_atomic(path, &csv)?;
+            eprintln!("wrote {} grid points to {}", points.len(), path.display());
+        }
+        None => std::io::stdout().lock().write_all(&csv).context("writing the sweep to stdout")?,
+    }
+    let _ = std::io::stderr().flush();
+    Ok(())
+}
+
+/// The sweep as CSV: offsets and depth in mm, forces in N, moments in N m.
+fn sweep_csv(points: &[blindfold_sim::SweepPoint]) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
         "x_mm",
         "y_mm",
@@ -162,7 +181,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         "depth_mm",
         "saturated",
     ])?;
-    for p in &points {
+    for p in points {
         let r = &p.probe;
         let c = r.wrench.components();
         let state = serde_json::to_value(r.state)?.as_str().unwrap_or("?").to_string();
@@ -173,12 +192,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         row.push(r.saturated.unwrap_or("").to_string());
         w.write_record(&row)?;
     }
-    w.flush()?;
-    if let Some(path) = &a.output {
-        eprintln!("wrote {} grid points to {}", points.len(), path.display());
-    }
-    let _ = std::io::stderr().flush();
-    Ok(())
+    w.into_inner().map_err(|e| anyhow::anyhow!("formatting the sweep CSV: {}", e.error()))
 }
 
 #[cfg(test)]
@@ -209,7 +223,49 @@ mod tests {
     #[test]
     fn pose_needs_six_numbers() {
         assert!(parse_pose("1,2,3").is_err());
+        assert!(parse_pose("1,2,3,4,5").unwrap_err().contains("got 5"));
+        assert!(parse_pose("1,2,3,4,5,6,7").unwrap_err().contains("got 7"));
         assert!(parse_pose("1,2,3,4,5,x").is_err());
+        assert_eq!(parse_pose(" 1, 2,3,4,5,6 ").unwrap(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    #[test]
+    fn pose_rejects_nan_and_infinity_at_the_cli() {
+        // Rejected here, in the user's mm and degrees, not later as an SI `Pose` debug dump.
+        for bad in ["nan,0,0,0,0,0", "0,0,inf,0,0,0", "0,0,0,0,0,-infinity"] {
+            let err = parse_pose(bad).unwrap_err();
+            assert!(err.contains("not a finite number"), "{bad}: {err}");
+        }
+    }
+
+    #[test]
+    fn sweep_to_an_unwritable_path_fails_and_leaves_the_old_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("no-such-dir").join("grid.csv");
+        let args = |output| SweepArgs {
+            geometry: Geometry::Circular,
+            depth_mm: 2.0,
+            range_mm: 0.0,
+            step_mm: 1.0,
+            rz_deg: 0.0,
+            noise: false,
+            output: Some(output),
+            sim_config: None,
+        };
+        let err = format!("{:#}", sweep(args(missing.clone())).unwrap_err());
+        assert!(err.contains("no-such-dir"), "{err}");
+        // A rejected run keeps an existing file whole; a good one replaces it, leaving no temporary file.
+        let existing = dir.path().join("grid.csv");
+        std::fs::write(&existing, "old\n").unwrap();
+        let mut bad = args(existing.clone());
+        bad.step_mm = 0.0;
+        assert!(sweep(bad).is_err());
+        assert_eq!(std::fs::read_to_string(&existing).unwrap(), "old\n");
+        sweep(args(existing.clone())).unwrap();
+        let text = std::fs::read_to_string(&existing).unwrap();
+        assert!(text.starts_with("x_mm,y_mm,fx_n"), "{text}");
+        assert_eq!(text.lines().count(), 2, "{text}");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left");
     }
 
     #[test]
@@ -223,7 +279,11 @@ mod tests {
     fn probe_json_is_one_object_with_the_agreed_keys() {
         let mut cell = open(config(&None, false).unwrap(), Geometry::Circular).unwrap();
         let r = cell.probe(&Pose { x_m: -1e-3, z_m: -3.5e-3, ..Pose::default() }).unwrap();
-        let v = serde_json::json!({ "wrench": r.wrench, "state": r.state, "depth_mm": r.depth_m * 1e3 });
+        // The function `probe --json` prints, not a copy of it.
+        let v = probe_json(&r);
+        let top: Vec<&String> = v.as_object().unwrap().keys().collect();
+        assert_eq!(top, ["depth_mm", "saturated", "state", "wrench"]);
+        assert!(v["saturated"].is_null(), "{v}");
         let keys: Vec<&String> = v["wrench"].as_object().unwrap().keys().collect();
         assert_eq!(keys, ["fx", "fy", "fz", "mx", "my", "mz"]);
         assert_eq!(v["state"], "chamfer");

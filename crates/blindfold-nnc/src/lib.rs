@@ -43,8 +43,9 @@
 //! category's box without bound, and contact patterns all lie within a few hundredths of 0.5, so
 //! one learned chamfer contact can capture the small wall contacts in the bore: the controller
 //! then steps between the walls (X+/X-) until the step budget. On the paper's Table 1 offsets
-//! this does not happen (22/22 inserted); on random offsets it often does, while the PKB alone
-//! inserts (see the campaign's `--protocol random`).
+//! this does not happen (22/22 inserted); on random offsets it often does: `blindfold campaign
+//! --protocol random --insertions 30` inserts 4/30 (seed 5) and 2/30 (seed 11) with learning on,
+//! 22/30 and 27/30 with `--learning off` (the PKB alone).
 //! - **EKB** ([`ekb`]): the pairs with provenance and the trained network, saved atomically after
 //!   every insertion with a schema version and a CRC-32; a corrupt file is an error and is never
 //!   overwritten.

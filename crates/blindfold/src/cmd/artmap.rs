@@ -208,6 +208,10 @@ pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
 
 fn fit(a: FitArgs) -> anyhow::Result<()> {
     let params = params(&a)?.check().context("invalid parameters")?;
+    if a.epochs == 0 {
+        // The library allows it (a no-op), but a user who asks for a model wants one trained.
+        bail!("--epochs 0 trains nothing: give at least 1");
+    }
     let table = read_csv(&a.train, None)?;
     let labels = table.labels.expect("fit files always have a label column");
     if table.inputs.is_empty() {
@@ -397,10 +401,25 @@ mod tests {
         a.match_tracking = MtArg::Zero;
         a.epsilon = Some(0.01);
         assert!(fit(a).is_err());
-        let mut a = fit_args(train, model);
+        let mut a = fit_args(train.clone(), model.clone());
         a.match_tracking = MtArg::Minus;
         a.epsilon = Some(0.01);
         assert!(format!("{:#}", fit(a).unwrap_err()).contains("epsilon"));
+        assert!(!model.exists(), "no model written for rejected parameters");
+    }
+
+    #[test]
+    fn zero_epochs_is_rejected_by_name() {
+        // Used to fail with "no committed category yet: train it before predicting", which names neither the cause
+        // nor the flag.
+        let dir = tempfile::tempdir().unwrap();
+        let train = write(dir.path(), "train.csv", "x,label\n0.1,0\n");
+        let model = dir.path().join("m.json");
+        let mut a = fit_args(train, model.clone());
+        a.epochs = 0;
+        let err = format!("{:#}", fit(a).unwrap_err());
+        assert!(err.contains("--epochs 0"), "{err}");
+        assert!(!model.exists());
     }
 
     #[test]

@@ -90,6 +90,16 @@ pub enum ReportError {
         /// Which field is wrong.
         source: serde_json::Error,
     },
+    /// The record parses but cannot be what a campaign wrote (see [`MAX_TRACE_STEP`]).
+    #[error("{origin}: inconsistent campaign record: insertion {insertion}: {reason}")]
+    InconsistentRecord {
+        /// Where the text came from.
+        origin: String,
+        /// Position of the offending insertion in the record (0-based).
+        insertion: usize,
+        /// What is wrong.
+        reason: String,
+    },
     /// The output directory could not be created.
     #[error("cannot create report directory {path}: {source}")]
     CreateDir {
@@ -429,7 +439,42 @@ pub fn parse_campaign(json: &str, origin: &str) -> Result<CampaignRecord, Report
         }
         Some(_) => {}
     }
-    serde_json::from_value(value).map_err(|source| ReportError::Schema { origin: origin.to_string(), source })
+    let record: CampaignRecord =
+        serde_json::from_value(value).map_err(|source| ReportError::Schema { origin: origin.to_string(), source })?;
+    check_traces(&record, origin)?;
+    Ok(record)
+}
+
+/// Largest step number a trace may hold. The controller's step budget is a few hundred motions;
+/// a step number near `usize::MAX` (a corrupt or hand-edited file) overflowed the figure's axis
+/// arithmetic and panicked while drawing.
+pub const MAX_TRACE_STEP: usize = 1_000_000;
+
+/// Each insertion's trace steps are strictly increasing (they are numbered 0, 1, ... as the
+/// controller runs) and at most [`MAX_TRACE_STEP`].
+fn check_traces(record: &CampaignRecord, origin: &str) -> Result<(), ReportError> {
+    for (position, ins) in record.insertions.iter().enumerate() {
+        let bad = |reason: String| ReportError::InconsistentRecord {
+            origin: origin.to_string(),
+            insertion: position,
+            reason,
+        };
+        let mut previous: Option<usize> = None;
+        for s in &ins.trace {
+            if s.step > MAX_TRACE_STEP {
+                return Err(bad(format!("trace step {} is beyond {MAX_TRACE_STEP}", s.step)));
+            }
+            if previous.is_some_and(|p| s.step <= p) {
+                return Err(bad(format!(
+                    "trace step {} follows step {}: steps must increase",
+                    s.step,
+                    previous.unwrap_or(0)
+                )));
+            }
+            previous = Some(s.step);
+        }
+    }
+    Ok(())
 }
 
 /// Reads and parses a campaign record file (see [`parse_campaign`]).

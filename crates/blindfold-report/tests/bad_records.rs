@@ -1,0 +1,37 @@
+//! Regression tests: a campaign file that parses but holds impossible trace step numbers is
+//! rejected when loaded, instead of panicking in the middle of drawing a figure.
+
+use blindfold_report::{MAX_TRACE_STEP, ReportError, parse_campaign, render_report, sample::sample_campaign};
+
+fn with_steps(steps: &[usize]) -> String {
+    let mut value = serde_json::to_value(sample_campaign()).unwrap();
+    let trace = value["insertions"][0]["trace"].as_array_mut().unwrap();
+    assert!(trace.len() >= steps.len());
+    for (t, &s) in trace.iter_mut().zip(steps) {
+        t["step"] = serde_json::json!(s);
+    }
+    value.to_string()
+}
+
+#[test]
+fn a_huge_step_number_is_rejected_on_load() {
+    // Step 1e18 used to panic in plotters ("attempt to add with overflow") while rendering.
+    let err = parse_campaign(&with_steps(&[1_000_000_000_000_000_000]), "run.json").unwrap_err();
+    assert!(matches!(err, ReportError::InconsistentRecord { insertion: 0, .. }), "{err}");
+    assert!(err.to_string().contains("run.json"), "{err}");
+    assert!(parse_campaign(&with_steps(&[usize::MAX]), "run.json").is_err());
+    assert!(parse_campaign(&with_steps(&[MAX_TRACE_STEP + 1]), "run.json").is_err());
+}
+
+#[test]
+fn steps_that_do_not_increase_are_rejected() {
+    let err = parse_campaign(&with_steps(&[3, 3]), "run.json").unwrap_err();
+    assert!(err.to_string().contains("must increase"), "{err}");
+}
+
+#[test]
+fn the_sample_campaign_still_loads_and_renders() {
+    let record = parse_campaign(&serde_json::to_string(&sample_campaign()).unwrap(), "sample").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    assert!(render_report(&record, dir.path()).unwrap().index.is_file());
+}

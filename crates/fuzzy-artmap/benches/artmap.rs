@@ -1,11 +1,12 @@
-//! Criterion benches of the hot paths: on-line training, prediction, and the choice kernel at 100k categories.
+//! Criterion benches of the hot paths: on-line training, prediction (one point at a time and batched), and the
+//! choice kernel at 100k categories.
 //!
 //! `CARGO_TARGET_DIR=... cargo bench -p fuzzy-artmap`
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use fuzzy_artmap::{
-    Epochs, FuzzyArt, FuzzyArtParams, FuzzyArtmap, FuzzyArtmapParams, MatchTracking, OverflowPolicy, SearchRule,
-    SimplifiedArtmap, SimplifiedArtmapParams, datasets,
+    Choice, Epochs, FuzzyArt, FuzzyArtParams, FuzzyArtmap, FuzzyArtmapParams, MatchTracking, OverflowPolicy,
+    SearchRule, SimplifiedArtmap, SimplifiedArtmapParams, datasets,
 };
 use std::hint::black_box;
 
@@ -66,13 +67,20 @@ fn predict(c: &mut Criterion) {
         let mut net = SimplifiedArtmap::new(params, 2).unwrap();
         net.train_batch(&d.inputs, &d.labels, Epochs::Fixed(1)).unwrap();
         let id = format!("trained_on_{n}_{}_categories", net.len());
-        g.bench_function(id, |b| {
+        g.bench_function(format!("{id}_one_by_one"), |b| {
             b.iter(|| {
                 let mut right = 0usize;
                 for (x, &y) in test.inputs.iter().zip(&test.labels) {
                     right += usize::from(net.predict(black_box(x)).unwrap().label == y);
                 }
                 right
+            })
+        });
+        let mut out = vec![0i64; test.labels.len()];
+        g.bench_function(format!("{id}_batch"), |b| {
+            b.iter(|| {
+                net.predict_batch(black_box(test.inputs.as_flattened()), &mut out).unwrap();
+                out.iter().zip(&test.labels).filter(|(p, y)| p == y).count()
             })
         });
     }
@@ -106,6 +114,13 @@ fn choice_kernel(c: &mut Criterion) {
         g.throughput(Throughput::Elements((n * probes.len()) as u64));
         g.bench_function(BenchmarkId::new("categories", n), |b| {
             b.iter(|| probes.iter().map(|x| art.choose(black_box(x)).unwrap().category).sum::<usize>())
+        });
+        let mut out = vec![Choice { category: 0, choice: 0.0 }; probes.len()];
+        g.bench_function(BenchmarkId::new("categories_batch", n), |b| {
+            b.iter(|| {
+                art.choose_batch(black_box(probes.as_flattened()), &mut out).unwrap();
+                out.iter().map(|c| c.category).sum::<usize>()
+            })
         });
     }
     g.finish();

@@ -20,6 +20,28 @@ pub(crate) fn check_input(x: &[f64], dim: usize, input: &'static str) -> Result<
     Ok(())
 }
 
+/// The error of the first value of a row-major batch that is not finite or not in [0, 1] (the value
+/// [`check_input`] would reject), with its position in the whole slice as `index`; `None` when all are valid.
+/// Branch-free per chunk, so that validating a batch costs a small fraction of predicting it.
+pub(crate) fn first_invalid(x: &[f64], input: &'static str) -> Option<(usize, ArtmapError)> {
+    const CHUNK: usize = 256;
+    for (c, chunk) in x.chunks(CHUNK).enumerate() {
+        // `&`, not `&&`: no early exit, so the loop vectorises. NaN fails both comparisons.
+        let ok = chunk.iter().fold(true, |ok, v| ok & (0.0..=1.0).contains(v));
+        if !ok {
+            let (i, &value) = chunk.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v))?;
+            let index = c * CHUNK + i;
+            let e = if value.is_finite() {
+                ArtmapError::OutOfRange { input, index, value }
+            } else {
+                ArtmapError::NonFinite { input, index, value }
+            };
+            return Some((index, e));
+        }
+    }
+    None
+}
+
 /// `|x|`, summed left to right (the order every other sum of the crate uses).
 fn l1(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |s, &v| s + v)
@@ -259,6 +281,68 @@ impl FuzzyArt {
     pub fn choose(&self, a: &[f64]) -> Result<Choice, ArtmapError> {
         self.check_input(a)?;
         self.choose_unchecked(a).ok_or(ArtmapError::Untrained)
+    }
+
+    /// Test mode for a batch: `out[i]` is what [`FuzzyArt::choose`] returns for row `i` of `inputs`, bit for bit
+    /// (same category, same ties to the lowest index, same `T_J`), several times faster.
+    ///
+    /// `inputs` is row-major, `out.len()` rows of `dim()` values. Errors: [`ArtmapError::BatchShapeMismatch`]
+    /// when `inputs.len() != out.len() * dim()`; otherwise the first error calling `choose` on the rows in order
+    /// would return, with the `index` of [`ArtmapError::NonFinite`] and [`ArtmapError::OutOfRange`] counted in the
+    /// whole `inputs` slice (row `index / dim()`), and `out` then holds the results of the rows before the
+    /// rejected one. Allocation-free for `dim() <= 8` and `dim() == 12` (one small buffer per call otherwise).
+    ///
+    /// The inputs are processed in blocks of 16 in SIMD lanes against each category's weights; see the crate
+    /// documentation (*Batch prediction*).
+    pub fn choose_batch(&self, inputs: &[f64], out: &mut [Choice]) -> Result<(), ArtmapError> {
+        let rows = out.len();
+        self.choose_batch_with(inputs, rows, |i, a, j| {
+            out[i] = Choice { category: j, choice: self.choice_of(a, j) };
+        })
+    }
+
+    /// The exact `T_j` (eq. 2) of a valid input, bit-identical to the `T_J` [`FuzzyArt::choose`] reports for `j`.
+    pub(crate) fn choice_of(&self, a: &[f64], j: usize) -> f64 {
+        kernel::choice_of(self.weights(j), a, self.denom[j])
+    }
+
+    /// The batch machinery behind every `*_batch` method: checks the shape, validates the values, and calls
+    /// `emit(row, input, J)` for every row before the first invalid one, in row order, `J` being the exact
+    /// `argmax_j T_j` (ties to the lowest index). Then returns the first error the per-row loop would give:
+    /// `Untrained` if there are valid rows but no category, else the first invalid value's error.
+    pub(crate) fn choose_batch_with(
+        &self,
+        inputs: &[f64],
+        rows: usize,
+        mut emit: impl FnMut(usize, &[f64], usize),
+    ) -> Result<(), ArtmapError> {
+        let dim = self.dim;
+        if rows.checked_mul(dim) != Some(inputs.len()) {
+            return Err(ArtmapError::BatchShapeMismatch { input: "a", rows, dim, found: inputs.len() });
+        }
+        let invalid = first_invalid(inputs, "a");
+        let valid_rows = invalid.as_ref().map_or(rows, |(index, _)| index / dim);
+        if valid_rows > 0 {
+            if self.is_empty() {
+                return Err(ArtmapError::Untrained);
+            }
+            let c = kernel::Categories {
+                weights: &self.weights,
+                cols: &self.cols,
+                stride: self.stride,
+                denom: &self.denom,
+                recip: &self.recip,
+            };
+            let mut scratch = Vec::new();
+            let mut winners = [0usize; kernel::BLOCK];
+            for (b, block) in inputs[..valid_rows * dim].chunks(kernel::BLOCK * dim).enumerate() {
+                kernel::best_block(&c, dim, block, &mut scratch, &mut winners);
+                for (p, a) in block.chunks_exact(dim).enumerate() {
+                    emit(b * kernel::BLOCK + p, a, winners[p]);
+                }
+            }
+        }
+        invalid.map_or(Ok(()), |(_, e)| Err(e))
     }
 
     pub(crate) fn choose_unchecked(&self, a: &[f64]) -> Option<Choice> {
@@ -694,6 +778,55 @@ mod tests {
             assert_eq!(dispatched, Some(best));
             if probe == 0 {
                 assert_eq!(best.0, n - 2, "tie between the duplicates goes to the lower index");
+            }
+        }
+    }
+    /// The batch kernel (dispatched and baseline, every unrolled dimension and the generic one, full and partial
+    /// blocks) picks exactly the category of the single-input kernel, including exact ties between duplicates.
+    #[test]
+    fn batch_kernel_paths_agree_with_the_single_input_kernel() {
+        let mut x = 0.377_f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.31).fract();
+            // A coarse grid now and then, for exact ties between different categories.
+            if x < 0.2 { (x * 20.0).floor() / 4.0 } else { x }
+        };
+        for dim in [1usize, 2, 3, 4, 5, 6, 7, 8, 9, 12, 13] {
+            let params =
+                FuzzyArtParams { alpha: 0.001, beta: 1.0, rho: 0.9, search: SearchRule::Paper }.check().unwrap();
+            let mut a = FuzzyArt::new(params, dim).unwrap();
+            for _ in 0..60 {
+                let v: Vec<f64> = (0..dim).map(|_| next()).collect();
+                a.train_one(&v).unwrap();
+            }
+            // Duplicates of a few categories (exact ties in T).
+            for j in [0, a.len() / 2, a.len() - 1] {
+                let dup = a.weights(j).to_vec();
+                a.weights.extend_from_slice(&dup);
+                a.counts.push(1);
+            }
+            a.rebuild_derived();
+            let c = kernel::Categories {
+                weights: &a.weights,
+                cols: &a.cols,
+                stride: a.stride,
+                denom: &a.denom,
+                recip: &a.recip,
+            };
+            let mut probes: Vec<f64> = (0..37 * dim).map(|_| next()).collect();
+            // Probes equal to duplicated categories' lower corners.
+            probes.extend_from_slice(a.lower_corner(0));
+            probes.extend_from_slice(a.lower_corner(a.len() - 1));
+            let mut scratch = Vec::new();
+            for block in probes.chunks(kernel::BLOCK * dim) {
+                let (mut fast, mut base) = ([usize::MAX; kernel::BLOCK], [usize::MAX; kernel::BLOCK]);
+                kernel::best_block(&c, dim, block, &mut scratch, &mut fast);
+                kernel::best_block_baseline(&c, dim, block, &mut scratch, &mut base);
+                for (p, v) in block.chunks_exact(dim).enumerate() {
+                    let want = kernel::best(&a.cols, a.stride, &a.denom, &a.recip, v).unwrap();
+                    assert_eq!((fast[p], base[p]), (want.0, want.0), "dim {dim}, probe {v:?}");
+                    assert_eq!(a.choice_of(v, fast[p]).to_bits(), want.1.to_bits());
+                }
             }
         }
     }

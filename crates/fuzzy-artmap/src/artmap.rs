@@ -314,6 +314,31 @@ impl FuzzyArtmap {
         Ok(PredictedCategory { art_a_category: c.category, art_b_category: k, choice: c.choice })
     }
 
+    /// Test mode for a batch: `out[i]` is what [`FuzzyArtmap::predict_category`] returns for row `i` of `inputs`,
+    /// bit for bit (same ARTa category, ties to the lowest index, same `T_J`), several times faster.
+    ///
+    /// `inputs` is row-major: `out.len()` rows of `dim_a` values. Errors: [`ArtmapError::BatchShapeMismatch`]
+    /// when `inputs.len() != out.len() * dim_a`; otherwise the first error calling `predict_category` on the rows
+    /// in order would return (the `index` of [`ArtmapError::NonFinite`] and [`ArtmapError::OutOfRange`] counted in
+    /// the whole `inputs` slice), and `out` then holds the results of the rows before the failing one.
+    pub fn predict_category_batch(&self, inputs: &[f64], out: &mut [PredictedCategory]) -> Result<(), ArtmapError> {
+        let rows = out.len();
+        let (art_a, map) = (&self.art_a, &self.map);
+        let mut unmapped = None;
+        let r = art_a.choose_batch_with(inputs, rows, |i, a, j| match map[j] {
+            _ if unmapped.is_some() => {}
+            Some(k) => {
+                out[i] = PredictedCategory { art_a_category: j, art_b_category: k, choice: art_a.choice_of(a, j) }
+            }
+            None => unmapped = Some(j),
+        });
+        // A row without prediction comes before any invalid row (only the valid prefix is emitted).
+        match unmapped {
+            Some(art_a_category) => Err(ArtmapError::NoPrediction { art_a_category }),
+            None => r,
+        }
+    }
+
     /// The match-tracking variant in use.
     pub fn match_tracking(&self) -> MatchTracking {
         self.params.match_tracking

@@ -25,16 +25,19 @@ pub struct BenchRow {
     pub categories: usize,
     /// Wall time of one training epoch, milliseconds (best of the repetitions).
     pub fit_ms: f64,
-    /// Wall time to predict the [`TEST_POINTS`] test points, milliseconds (best of the repetitions).
+    /// Wall time to predict the [`TEST_POINTS`] test points with [`SimplifiedArtmap::predict_batch`] and count the
+    /// right ones, milliseconds (best of the repetitions).
     pub predict_ms: f64,
     /// `predict_ms` per input and per category, nanoseconds.
     pub ns_per_category_input: f64,
+    /// The same with one [`SimplifiedArtmap::predict`] call per point, milliseconds (best of the repetitions).
+    pub predict_one_by_one_ms: f64,
 }
 
 /// Trains a simplified ARTMAP (default parameters: `rho_a_bar = 0`, `alpha = 0.001`, `beta = 1`, MT+ with
 /// `epsilon = 0.001`, paper search rule) for one epoch on `n` circle-in-the-square points and times training and
 /// prediction. Training is repeated `repeats` times on fresh networks (identical results, the best time is kept);
-/// prediction of the test set likewise.
+/// prediction of the test set likewise, as one batch and one point at a time.
 pub fn circle_bench(n: usize, repeats: usize) -> Result<BenchRow, ArtmapError> {
     let train = circle_in_square(n, TRAIN_SEED + n as u64);
     let test = circle_in_square(TEST_POINTS, TEST_SEED);
@@ -48,16 +51,30 @@ pub fn circle_bench(n: usize, repeats: usize) -> Result<BenchRow, ArtmapError> {
         fit_s = fit_s.min(t0.elapsed().as_secs_f64());
         net = fresh;
     }
+    let inputs = test.inputs.as_flattened();
+    let mut predicted = vec![0i64; test.labels.len()];
     let mut predict_s = f64::INFINITY;
     let mut right = 0usize;
     for _ in 0..repeats.max(1) {
-        right = 0;
+        let t0 = Instant::now();
+        net.predict_batch(black_box(inputs), &mut predicted)?;
+        right = predicted.iter().zip(&test.labels).filter(|(p, y)| p == y).count();
+        predict_s = predict_s.min(t0.elapsed().as_secs_f64());
+    }
+    let mut one_by_one_s = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let mut right_one = 0usize;
         let t0 = Instant::now();
         for (x, &y) in test.inputs.iter().zip(&test.labels) {
             let p = net.predict(black_box(x))?;
-            right += usize::from(p.label == y);
+            right_one += usize::from(p.label == y);
         }
-        predict_s = predict_s.min(t0.elapsed().as_secs_f64());
+        one_by_one_s = one_by_one_s.min(t0.elapsed().as_secs_f64());
+        black_box(right_one);
+    }
+    // The batch is bit-identical to one call per point (the tests prove it; this keeps the bench honest).
+    for (x, &p) in test.inputs.iter().zip(&predicted) {
+        assert_eq!(net.predict(x)?.label, p, "predict_batch and predict disagree at {x:?}");
     }
     let categories = net.len();
     Ok(BenchRow {
@@ -67,5 +84,6 @@ pub fn circle_bench(n: usize, repeats: usize) -> Result<BenchRow, ArtmapError> {
         fit_ms: fit_s * 1e3,
         predict_ms: predict_s * 1e3,
         ns_per_category_input: predict_s * 1e9 / (TEST_POINTS as f64 * categories as f64),
+        predict_one_by_one_ms: one_by_one_s * 1e3,
     })
 }

@@ -33,6 +33,18 @@ pub enum ArtmapError {
         /// The length of the vector passed.
         found: usize,
     },
+    /// A row-major batch of inputs does not hold one row of the network's dimension per output slot.
+    #[error("the batch of {input} inputs has {found} values, expected {rows} rows of {dim} values")]
+    BatchShapeMismatch {
+        /// Which input (`a`).
+        input: &'static str,
+        /// Number of rows asked for (the length of the output slice).
+        rows: usize,
+        /// The network's (raw, not complement-coded) dimension.
+        dim: usize,
+        /// The number of values passed.
+        found: usize,
+    },
     /// An input component is NaN or infinite.
     #[error("the {input} input has a non-finite value {value} at index {index}")]
     NonFinite {

@@ -293,3 +293,323 @@ pub(crate) fn best_baseline(
 ) -> Option<(usize, f64)> {
     pass_impl::<false>(cols, stride, denom, recip, a, &mut [], &mut [])
 }
+
+// ---------------------------------------------------------------------------------------------------------------
+// Batch kernel: many inputs at once, the inputs in SIMD lanes.
+// ---------------------------------------------------------------------------------------------------------------
+
+/// Inputs per block of the batch kernel: the inputs of a block sit in SIMD lanes and every category's `2M` weights
+/// are loaded (broadcast) once per block instead of once per input.
+pub(crate) const BLOCK: usize = 16;
+
+/// The batch pass writes the category index into the low bits of the approximate choice (see [`best_block`]),
+/// which limits it to `2^INDEX_BITS` categories; larger modules take the single-input kernel for every input.
+const INDEX_BITS: u32 = 20;
+const INDEX_MASK: u64 = (1 << INDEX_BITS) - 1;
+
+/// Lowest packed approximate choice a category can have and still beat (or tie) the top one: [`lower_bound`] with
+/// room for the index bits (they move a value by less than `2^(INDEX_BITS - 52) = 2.3e-10` relative).
+#[inline(always)]
+fn lower_bound_packed(top: f64) -> f64 {
+    top * (1.0 - 1e-8) - 1e-300
+}
+
+/// What the batch kernel reads of a module: row-major weights of its `n >= 1` committed categories and the
+/// mirror, denominators and reciprocals the single-input kernel reads (for the rare near ties).
+pub(crate) struct Categories<'a> {
+    /// Category `j` is `weights[j * 2M..(j + 1) * 2M]`; `n = weights.len() / 2M >= 1`.
+    pub(crate) weights: &'a [f64],
+    pub(crate) cols: &'a [f64],
+    pub(crate) stride: usize,
+    pub(crate) denom: &'a [f64],
+    pub(crate) recip: &'a [f64],
+}
+
+/// `T_j = s_j / denom` of one input and one category, with `s_j` summed exactly as the kernel sums it (so the
+/// value is bit-identical to the `T_J` that [`best`] returns).
+pub(crate) fn choice_of(w: &[f64], a: &[f64], denom: f64) -> f64 {
+    let m = a.len();
+    let mut s = 0.0f64;
+    for k in 0..m {
+        s += min(a[k], w[k]);
+    }
+    for k in 0..m {
+        s += min(1.0 - a[k], w[m + k]);
+    }
+    s / denom
+}
+
+/// The exact `argmax_j T_j` (ties to the lowest index) of each of the `rows.len() / m` inputs of `rows` (row-major,
+/// `1..=BLOCK` rows of dimension `m`) into `out[..rows]`: the same category [`best`] gives for that input.
+///
+/// The inputs sit in lanes, and one branch-free, division-free pass over the categories keeps per lane the top two
+/// approximate choices `t'_j = s_j * recip_j`, each with the index `j` written into its low [`INDEX_BITS`] bits
+/// (as `2^INDEX_BITS - 1 - j`, so that equal `t'` order by lowest index and one `max` tracks value and index). If
+/// the runner-up is below [`lower_bound_packed`] of the top, the top category's exact `T` beats every other exact
+/// `T` (the bound covers the index bits and the roundings of both `t'` with a wide margin, see [`lower_bound`]),
+/// so it is the exact argmax; otherwise (a tie or near tie, rare except for duplicate categories) the lane is
+/// recomputed with [`best`]. Either way the result is the exact argmax. `s_j` is summed in the kernel's order
+/// but from the first term (no `0 +`) and with the `min` operands swapped, which changes at most the sign of a
+/// zero: the same real numbers, which is all the certificate needs. `scratch` is only used for dimensions
+/// without an unrolled path.
+pub(crate) fn best_block(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>, out: &mut [usize; BLOCK]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { best_block_avx2(c, m, rows, scratch, out) };
+    }
+    best_block_impl(c, m, rows, scratch, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn best_block_avx2(
+    c: &Categories<'_>,
+    m: usize,
+    rows: &[f64],
+    scratch: &mut Vec<f64>,
+    out: &mut [usize; BLOCK],
+) {
+    // Intrinsics for the unrolled dimensions: LLVM turns the portable top-two update into compare-and-blend
+    // sequences instead of plain `minpd` / `maxpd`.
+    // SAFETY (all arms): AVX2 is enabled for this function.
+    let lanes = match m {
+        1 => unsafe { avx2::block_fixed::<1>(c, rows) },
+        2 => unsafe { avx2::block_fixed::<2>(c, rows) },
+        3 => unsafe { avx2::block_fixed::<3>(c, rows) },
+        4 => unsafe { avx2::block_fixed::<4>(c, rows) },
+        5 => unsafe { avx2::block_fixed::<5>(c, rows) },
+        6 => unsafe { avx2::block_fixed::<6>(c, rows) },
+        7 => unsafe { avx2::block_fixed::<7>(c, rows) },
+        8 => unsafe { avx2::block_fixed::<8>(c, rows) },
+        12 => unsafe { avx2::block_fixed::<12>(c, rows) },
+        _ => return best_block_impl(c, m, rows, scratch, out),
+    };
+    finish_block(c, m, rows, &lanes, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{BLOCK, Categories, INDEX_MASK, Lanes};
+    use std::arch::x86_64::*;
+
+    /// 4 lanes per register.
+    const V: usize = BLOCK / 4;
+
+    /// `block_fixed` with AVX2 intrinsics: the same values (`_mm256_min_pd(w, x)` is `min_w(w, x)`, and the
+    /// top-two update picks the same values, up to the sign of a zero).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn block_fixed<const M: usize>(c: &Categories<'_>, rows: &[f64]) -> Lanes {
+        // The inputs complement-coded into lanes, straight from the rows (no round trip through memory, which
+        // would stall on store forwarding); lanes past the last row repeat it, as in `lanes_of`.
+        let last = rows.len() / M - 1;
+        let one = _mm256_set1_pd(1.0);
+        let mut x_on = [[_mm256_setzero_pd(); V]; M];
+        let mut x_off = [[_mm256_setzero_pd(); V]; M];
+        for v in 0..V {
+            let [p0, p1, p2, p3] = [0, 1, 2, 3].map(|l| (v * 4 + l).min(last) * M);
+            for k in 0..M {
+                x_on[k][v] = _mm256_set_pd(rows[p3 + k], rows[p2 + k], rows[p1 + k], rows[p0 + k]);
+                // 1 - a, the same IEEE subtraction as the scalar code.
+                x_off[k][v] = _mm256_sub_pd(one, x_on[k][v]);
+            }
+        }
+        let mut top = [_mm256_set1_pd(f64::NEG_INFINITY); V];
+        let mut second = [_mm256_set1_pd(f64::NEG_INFINITY); V];
+        let keep = _mm256_castsi256_pd(_mm256_set1_epi64x(!INDEX_MASK as i64));
+        let mut code = INDEX_MASK;
+        for (w, &r) in c.weights.chunks_exact(2 * M).zip(c.recip) {
+            let mut w_on = [_mm256_setzero_pd(); M];
+            let mut w_off = [_mm256_setzero_pd(); M];
+            for k in 0..M {
+                w_on[k] = _mm256_set1_pd(w[k]);
+                w_off[k] = _mm256_set1_pd(w[M + k]);
+            }
+            let rv = _mm256_set1_pd(r);
+            let cv = _mm256_castsi256_pd(_mm256_set1_epi64x(code as i64));
+            for v in 0..V {
+                let mut s = _mm256_min_pd(w_on[0], x_on[0][v]);
+                for k in 1..M {
+                    s = _mm256_add_pd(s, _mm256_min_pd(w_on[k], x_on[k][v]));
+                }
+                for k in 0..M {
+                    s = _mm256_add_pd(s, _mm256_min_pd(w_off[k], x_off[k][v]));
+                }
+                let t = _mm256_or_pd(_mm256_and_pd(_mm256_mul_pd(s, rv), keep), cv);
+                // min(t, top) is t < top ? t : top (top when t is NaN); max(t, top) is t > top ? t : top.
+                second[v] = _mm256_max_pd(second[v], _mm256_min_pd(t, top[v]));
+                top[v] = _mm256_max_pd(t, top[v]);
+            }
+            code = code.wrapping_sub(1);
+        }
+        let mut lanes = Lanes::new();
+        for v in 0..V {
+            // SAFETY: 4 in-bounds f64; unaligned store.
+            unsafe {
+                _mm256_storeu_pd(lanes.top[v * 4..].as_mut_ptr(), top[v]);
+                _mm256_storeu_pd(lanes.second[v * 4..].as_mut_ptr(), second[v]);
+            }
+        }
+        lanes
+    }
+}
+
+/// [`best_block`] without dispatch, for the test that all paths agree.
+#[cfg(test)]
+pub(crate) fn best_block_baseline(
+    c: &Categories<'_>,
+    m: usize,
+    rows: &[f64],
+    scratch: &mut Vec<f64>,
+    out: &mut [usize; BLOCK],
+) {
+    best_block_impl(c, m, rows, scratch, out)
+}
+
+#[inline(always)]
+fn best_block_impl(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>, out: &mut [usize; BLOCK]) {
+    debug_assert!(m >= 1 && !rows.is_empty() && rows.len() % m == 0 && rows.len() / m <= BLOCK);
+    debug_assert!(!c.weights.is_empty() && c.weights.len() % (2 * m) == 0);
+    let exact = |a: &[f64]| best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
+    if c.weights.len() / (2 * m) > 1 << INDEX_BITS {
+        for (p, a) in rows.chunks_exact(m).enumerate() {
+            out[p] = exact(a);
+        }
+        return;
+    }
+    let lanes = match m {
+        1 => block_fixed::<1>(c, rows),
+        2 => block_fixed::<2>(c, rows),
+        3 => block_fixed::<3>(c, rows),
+        4 => block_fixed::<4>(c, rows),
+        5 => block_fixed::<5>(c, rows),
+        6 => block_fixed::<6>(c, rows),
+        7 => block_fixed::<7>(c, rows),
+        8 => block_fixed::<8>(c, rows),
+        12 => block_fixed::<12>(c, rows),
+        _ => block_dyn(c, m, rows, scratch),
+    };
+    finish_block(c, m, rows, &lanes, out)
+}
+
+/// Reads each lane's winner off its packed top, or recomputes it exactly when the runner-up is too close.
+#[inline(always)]
+fn finish_block(c: &Categories<'_>, m: usize, rows: &[f64], lanes: &Lanes, out: &mut [usize; BLOCK]) {
+    let exact = |a: &[f64]| best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
+    for (p, a) in rows.chunks_exact(m).enumerate() {
+        let top = lanes.top[p];
+        // Written so that a NaN (only possible with a pathological alpha) takes the exact path.
+        let certain = top.is_finite() && lanes.second[p] < lower_bound_packed(top);
+        out[p] = if certain { (INDEX_MASK - (top.to_bits() & INDEX_MASK)) as usize } else { exact(a) };
+    }
+}
+
+/// Per lane: the largest and second largest packed approximate choice so far (equal only before any category).
+struct Lanes {
+    top: [f64; BLOCK],
+    second: [f64; BLOCK],
+}
+
+impl Lanes {
+    #[inline(always)]
+    fn new() -> Self {
+        Lanes { top: [f64::NEG_INFINITY; BLOCK], second: [f64::NEG_INFINITY; BLOCK] }
+    }
+
+    /// Takes one category's `s_j` for every lane; `code = 2^INDEX_BITS - 1 - j`. Branch-free: a multiply, two
+    /// bit operations, one `min`, two `max`.
+    #[inline(always)]
+    fn push(&mut self, code: u64, s: &[f64; BLOCK], recip: f64) {
+        for p in 0..BLOCK {
+            let t = f64::from_bits(((s[p] * recip).to_bits() & !INDEX_MASK) | code);
+            let top = self.top[p];
+            // Top two of the values seen: the new runner-up is max(second, min(t, top)).
+            let lo = if t < top { t } else { top };
+            self.second[p] = if self.second[p] < lo { lo } else { self.second[p] };
+            self.top[p] = if t > top { t } else { top };
+        }
+    }
+}
+
+/// `min` with the weight first, so that the input can be a memory operand of `minpd`; differs from [`min`] only
+/// in the sign of a zero result.
+#[inline(always)]
+fn min_w(w: f64, x: f64) -> f64 {
+    if w < x { w } else { x }
+}
+
+/// The block's inputs complement-coded into lanes: `on[k][p] = a_p[k]`, `off[k][p] = 1 - a_p[k]`. Lanes past the
+/// last row repeat it (any valid input would do; their results are ignored).
+#[inline(always)]
+fn lanes_of<const M: usize>(rows: &[f64]) -> ([[f64; BLOCK]; M], [[f64; BLOCK]; M]) {
+    let n_rows = rows.len() / M;
+    let mut on = [[0.0f64; BLOCK]; M];
+    let mut off = [[0.0f64; BLOCK]; M];
+    for p in 0..BLOCK {
+        let a: &[f64; M] = rows[p.min(n_rows - 1) * M..][..M].try_into().expect("row in range");
+        for k in 0..M {
+            on[k][p] = a[k];
+            off[k][p] = 1.0 - a[k];
+        }
+    }
+    (on, off)
+}
+
+#[inline(always)]
+fn block_fixed<const M: usize>(c: &Categories<'_>, rows: &[f64]) -> Lanes {
+    let (on, off) = lanes_of::<M>(rows);
+    let mut lanes = Lanes::new();
+    let mut code = INDEX_MASK;
+    for (w, &r) in c.weights.chunks_exact(2 * M).zip(c.recip) {
+        let (w_on, w_off) = w.split_at(M);
+        let w_on: &[f64; M] = w_on.try_into().expect("2M weights");
+        let w_off: &[f64; M] = w_off.try_into().expect("2M weights");
+        // s_j = |I ∧ w_j|, terms in the order k = 0, 1, ..., 2M - 1.
+        let mut s = [0.0f64; BLOCK];
+        for p in 0..BLOCK {
+            s[p] = min_w(w_on[0], on[0][p]);
+        }
+        for k in 1..M {
+            for p in 0..BLOCK {
+                s[p] += min_w(w_on[k], on[k][p]);
+            }
+        }
+        for k in 0..M {
+            for p in 0..BLOCK {
+                s[p] += min_w(w_off[k], off[k][p]);
+            }
+        }
+        lanes.push(code, &s, r);
+        code = code.wrapping_sub(1);
+    }
+    lanes
+}
+
+#[inline(always)]
+fn block_dyn(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>) -> Lanes {
+    let n_rows = rows.len() / m;
+    // scratch[k * BLOCK + p]: component k of the complement-coded input of lane p.
+    scratch.clear();
+    scratch.resize(2 * m * BLOCK, 0.0);
+    for p in 0..BLOCK {
+        let a = &rows[p.min(n_rows - 1) * m..][..m];
+        for k in 0..m {
+            scratch[k * BLOCK + p] = a[k];
+            scratch[(m + k) * BLOCK + p] = 1.0 - a[k];
+        }
+    }
+    let mut lanes = Lanes::new();
+    let mut code = INDEX_MASK;
+    for (w, &r) in c.weights.chunks_exact(2 * m).zip(c.recip) {
+        let mut s = [0.0f64; BLOCK];
+        for (x, &wk) in scratch.chunks_exact(BLOCK).zip(w) {
+            let x: &[f64; BLOCK] = x.try_into().expect("BLOCK lanes");
+            for p in 0..BLOCK {
+                s[p] += min_w(wk, x[p]);
+            }
+        }
+        lanes.push(code, &s, r);
+        code = code.wrapping_sub(1);
+    }
+    lanes
+}

@@ -74,6 +74,17 @@
 //! threads. Training reuses per-module scratch buffers; memory only grows when a category is committed (the
 //! column capacity doubles, amortised O(1)). [`FuzzyArtmap::predict`] allocates only the returned prototype.
 //!
+//! **Batch prediction.** [`SimplifiedArtmap::predict_batch`], [`FuzzyArtmap::predict_category_batch`] and
+//! [`FuzzyArt::choose_batch`] take a row-major slice of inputs and give, bit for bit, what one call per input gives
+//! (same winner, same ties, same `T_J`, same errors in the same order), about twice as fast at the benchmark's
+//! tens of categories. Blocks of 16 inputs sit in SIMD lanes and every category's weights are broadcast once per
+//! block; one branch-free, division-free pass keeps per lane the top two approximate choices `s_j * (1 / (alpha +
+//! |w_j|))`, each carrying its category index in its 20 lowest mantissa bits (so one `max` tracks value and index,
+//! ties to the lowest index). When the runner-up is below the top by more than `1e-8` relative, far beyond the
+//! roundings and the index bits, the top category is the exact argmax of eq. 2; otherwise (a tie or near tie, rare
+//! except for duplicate categories) that input is recomputed by the single-input kernel. Inputs are validated in
+//! one vectorised pass first; nothing is allocated per input.
+//!
 //! **Paper search rule, fast.** Under [`SearchRule::Paper`] a committed category with `T_j < T_u` is never
 //! searched: the search stops at the first candidate below `T_u` and commits the uncommitted node. The first
 //! candidate comes out of the same pass that computes the `|I ∧ w_j|`; only after a reset are the remaining

@@ -201,6 +201,31 @@ impl SimplifiedArtmap {
         Ok(LabelPrediction { category: c.category, label: self.labels[c.category], choice: c.choice })
     }
 
+    /// Test mode for a batch: `out[i]` is the label [`SimplifiedArtmap::predict`] gives for row `i` of `inputs`,
+    /// bit for bit the same decision (same category, ties to the lowest index), several times faster.
+    ///
+    /// `inputs` is row-major: `out.len()` rows of `dim()` values (for `Vec<[f64; M]>` data, `as_flattened()`).
+    /// Errors: [`ArtmapError::BatchShapeMismatch`] when `inputs.len() != out.len() * dim()`; otherwise the first
+    /// error calling `predict` on the rows in order would return, with the `index` of [`ArtmapError::NonFinite`]
+    /// and [`ArtmapError::OutOfRange`] counted in the whole `inputs` slice (row `index / dim()`), and `out` then
+    /// holds the labels of the rows before the rejected one. Allocation-free for `dim() <= 8` and `dim() == 12`.
+    ///
+    /// ```
+    /// use fuzzy_artmap::{Epochs, SimplifiedArtmap, SimplifiedArtmapParams};
+    /// let mut net = SimplifiedArtmap::new(SimplifiedArtmapParams::default().check()?, 2)?;
+    /// net.train_batch(&[[0.1, 0.1], [0.9, 0.8]], &[0, 1], Epochs::Fixed(1))?;
+    /// let points = [[0.15, 0.1], [0.85, 0.9], [0.2, 0.3]];
+    /// let mut labels = [0i64; 3];
+    /// net.predict_batch(points.as_flattened(), &mut labels)?;
+    /// assert_eq!(labels, [0, 1, 0]);
+    /// # Ok::<(), fuzzy_artmap::ArtmapError>(())
+    /// ```
+    pub fn predict_batch(&self, inputs: &[f64], out: &mut [i64]) -> Result<(), ArtmapError> {
+        let rows = out.len();
+        let labels = &self.labels;
+        self.art_a.choose_batch_with(inputs, rows, |i, _, j| out[i] = labels[j])
+    }
+
     /// Fraction of `inputs` whose predicted label equals `labels` (1.0 for an empty set).
     pub fn accuracy<A: AsRef<[f64]>>(&self, inputs: &[A], labels: &[i64]) -> Result<f64, ArtmapError> {
         if inputs.len() != labels.len() {

@@ -42,11 +42,15 @@ use plotters::prelude::{DrawingArea, DrawingBackend};
 use std::path::{Path, PathBuf};
 
 /// What can go wrong reading a campaign or writing its report.
+///
+/// The underlying cause (an I/O or JSON error, with its line and column) is the error's
+/// [`source`](std::error::Error::source), not part of its message: a message that also repeated
+/// it was printed twice by every error chain (`anyhow`'s `{:#}`: `File exists: File exists`).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ReportError {
     /// The campaign file could not be read.
-    #[error("cannot read campaign file {path}: {source}")]
+    #[error("cannot read campaign file {path}")]
     Read {
         /// The file.
         path: PathBuf,
@@ -54,7 +58,7 @@ pub enum ReportError {
         source: std::io::Error,
     },
     /// The input is not JSON.
-    #[error("{origin}: not valid JSON: {source}")]
+    #[error("{origin}: not valid JSON")]
     Json {
         /// Where the text came from (a path, or `<input>`).
         origin: String,
@@ -83,7 +87,7 @@ pub enum ReportError {
         expected: u32,
     },
     /// The JSON has the right version but not the shape of a campaign record.
-    #[error("{origin}: not a valid campaign record: {source}")]
+    #[error("{origin}: not a valid campaign record")]
     Schema {
         /// Where the text came from.
         origin: String,
@@ -101,7 +105,7 @@ pub enum ReportError {
         reason: String,
     },
     /// The output directory could not be created.
-    #[error("cannot create report directory {path}: {source}")]
+    #[error("cannot create report directory {path}")]
     CreateDir {
         /// The directory.
         path: PathBuf,
@@ -109,7 +113,7 @@ pub enum ReportError {
         source: std::io::Error,
     },
     /// A report file could not be written.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Write {
         /// The file.
         path: PathBuf,

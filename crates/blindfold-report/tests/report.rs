@@ -291,6 +291,9 @@ fn an_unwritable_directory_is_a_clear_error() {
     let err = render_report(&sample_campaign(), &file.join("report")).unwrap_err();
     assert!(matches!(err, ReportError::CreateDir { .. }), "{err:?}");
     assert!(err.to_string().contains("cannot create report directory"), "{err}");
+    // The cause is the source, said once in a chain, not repeated in the message.
+    let cause = std::error::Error::source(&err).expect("the I/O error is the source").to_string();
+    assert!(!err.to_string().contains(&cause), "{err} repeats its source {cause}");
     // The out path exists but is a file.
     let err = render_report(&sample_campaign(), &file).unwrap_err();
     assert!(matches!(err, ReportError::CreateDir { .. } | ReportError::Write { .. }), "{err:?}");
@@ -322,15 +325,13 @@ fn campaign_json_round_trips_and_bad_json_is_rejected() {
 }
 
 #[test]
-fn a_full_campaign_renders_quickly() {
+fn a_full_campaign_renders_every_figure() {
+    // (No timing here: a wall-clock bound in a test fails on a loaded machine and proves nothing
+    // on a fast one. `examples/sample_report` prints how long the 22-insertion report takes.)
     let record = sample_table1_campaign();
     assert_eq!(record.insertions.len(), 22);
     let dir = tempfile::tempdir().unwrap();
-    let t = std::time::Instant::now();
     let summary = render_report(&record, dir.path()).unwrap();
-    let took = t.elapsed();
     assert_eq!(summary.files.len(), (4 + 22) * 2 + 1);
-    // About 0.3 s on one core in release; generous for a loaded CI machine.
-    assert!(took.as_secs_f64() < 30.0, "{took:?}");
-    eprintln!("22-insertion report: {took:?}");
+    assert!(summary.files.iter().all(|f| f.is_file()), "{:?}", summary.files);
 }

@@ -78,5 +78,7 @@ mod tests {
         let missing = dir.path().join("missing.json");
         let msg = format!("{:#}", run(args(missing, dir.path().join("r"))).unwrap_err());
         assert!(msg.contains("cannot read campaign file"), "{msg}");
+        // The OS's reason, once (it used to be printed twice: in the message and as its source).
+        assert_eq!(msg.matches("os error 2").count(), 1, "{msg}");
     }
 }

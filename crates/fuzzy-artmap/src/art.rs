@@ -22,24 +22,18 @@ pub(crate) fn check_input(x: &[f64], dim: usize, input: &'static str) -> Result<
 
 /// The error of the first value of a row-major batch that is not finite or not in [0, 1] (the value
 /// [`check_input`] would reject), with its position in the whole slice as `index`; `None` when all are valid.
-/// Branch-free per chunk, so that validating a batch costs a small fraction of predicting it.
+/// The common all-valid case is one vectorised pass, a small fraction of the cost of predicting the batch.
 pub(crate) fn first_invalid(x: &[f64], input: &'static str) -> Option<(usize, ArtmapError)> {
-    const CHUNK: usize = 256;
-    for (c, chunk) in x.chunks(CHUNK).enumerate() {
-        // `&`, not `&&`: no early exit, so the loop vectorises. NaN fails both comparisons.
-        let ok = chunk.iter().fold(true, |ok, v| ok & (0.0..=1.0).contains(v));
-        if !ok {
-            let (i, &value) = chunk.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v))?;
-            let index = c * CHUNK + i;
-            let e = if value.is_finite() {
-                ArtmapError::OutOfRange { input, index, value }
-            } else {
-                ArtmapError::NonFinite { input, index, value }
-            };
-            return Some((index, e));
-        }
+    if kernel::all_in_unit(x) {
+        return None;
     }
-    None
+    let (index, &value) = x.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v))?;
+    let e = if value.is_finite() {
+        ArtmapError::OutOfRange { input, index, value }
+    } else {
+        ArtmapError::NonFinite { input, index, value }
+    };
+    Some((index, e))
 }
 
 /// `|x|`, summed left to right (the order every other sum of the crate uses).

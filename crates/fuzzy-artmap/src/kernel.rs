@@ -385,12 +385,18 @@ unsafe fn best_block_avx2(
         12 => unsafe { avx2::block_fixed::<12>(c, rows) },
         _ => return best_block_impl(c, m, rows, scratch, out),
     };
-    finish_block(c, m, rows, &lanes, out)
+    // SAFETY: AVX2 is enabled for this function.
+    let certain = unsafe { avx2::finish(&lanes, out) };
+    for (p, a) in rows.chunks_exact(m).enumerate() {
+        if certain & (1 << p) == 0 {
+            out[p] = best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{BLOCK, Categories, INDEX_MASK, Lanes};
+    use super::{BLOCK, Categories, INDEX_MASK};
     use std::arch::x86_64::*;
 
     /// 4 lanes per register.
@@ -406,10 +412,27 @@ mod avx2 {
         let one = _mm256_set1_pd(1.0);
         let mut x_on = [[_mm256_setzero_pd(); V]; M];
         let mut x_off = [[_mm256_setzero_pd(); V]; M];
-        for v in 0..V {
-            let [p0, p1, p2, p3] = [0, 1, 2, 3].map(|l| (v * 4 + l).min(last) * M);
-            for k in 0..M {
-                x_on[k][v] = _mm256_set_pd(rows[p3 + k], rows[p2 + k], rows[p1 + k], rows[p0 + k]);
+        if M == 2 && rows.len() == 2 * BLOCK {
+            // Full block of 2-D points: two loads and a de-interleave per 4 points.
+            for v in 0..V {
+                // SAFETY: 8 in-bounds f64 (rows.len() == 2 * BLOCK); unaligned loads.
+                let (l0, l1) =
+                    unsafe { (_mm256_loadu_pd(rows[8 * v..].as_ptr()), _mm256_loadu_pd(rows[8 * v + 4..].as_ptr())) };
+                // unpacklo = [x0 x2 x1 x3], unpackhi = [y0 y2 y1 y3]; 0xD8 puts them in order.
+                x_on[0][v] = _mm256_permute4x64_pd::<0xD8>(_mm256_unpacklo_pd(l0, l1));
+                // (`1 % M`: the index must compile for every M; this branch only runs for M = 2.)
+                x_on[1 % M][v] = _mm256_permute4x64_pd::<0xD8>(_mm256_unpackhi_pd(l0, l1));
+            }
+        } else {
+            for v in 0..V {
+                let [p0, p1, p2, p3] = [0, 1, 2, 3].map(|l| (v * 4 + l).min(last) * M);
+                for k in 0..M {
+                    x_on[k][v] = _mm256_set_pd(rows[p3 + k], rows[p2 + k], rows[p1 + k], rows[p0 + k]);
+                }
+            }
+        }
+        for k in 0..M {
+            for v in 0..V {
                 // 1 - a, the same IEEE subtraction as the scalar code.
                 x_off[k][v] = _mm256_sub_pd(one, x_on[k][v]);
             }
@@ -442,16 +465,60 @@ mod avx2 {
             }
             code = code.wrapping_sub(1);
         }
-        let mut lanes = Lanes::new();
-        for v in 0..V {
-            // SAFETY: 4 in-bounds f64; unaligned store.
-            unsafe {
-                _mm256_storeu_pd(lanes.top[v * 4..].as_mut_ptr(), top[v]);
-                _mm256_storeu_pd(lanes.second[v * 4..].as_mut_ptr(), second[v]);
-            }
-        }
-        lanes
+        Lanes { top, second }
     }
+
+    /// `finish_block` without its exact path: writes every lane's packed index into `out` and returns the mask of
+    /// the lanes whose winner is certain (the others need the exact kernel).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn finish(lanes: &Lanes, out: &mut [usize; BLOCK]) -> u32 {
+        let (c, tiny) = (_mm256_set1_pd(1.0 - 1e-8), _mm256_set1_pd(1e-300));
+        let (abs, inf) = (_mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX)), _mm256_set1_pd(f64::INFINITY));
+        let index_mask = _mm256_set1_epi64x(INDEX_MASK as i64);
+        let mut certain = 0u32;
+        for v in 0..V {
+            let top = lanes.top[v];
+            // As `lower_bound_packed` and the scalar test: ordered `<`, false on NaN; |top| < inf: finite.
+            let bound = _mm256_sub_pd(_mm256_mul_pd(top, c), tiny);
+            let ok = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_LT_OQ>(lanes.second[v], bound),
+                _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(top, abs), inf),
+            );
+            certain |= (_mm256_movemask_pd(ok) as u32) << (4 * v);
+            let index = _mm256_sub_epi64(index_mask, _mm256_and_si256(_mm256_castpd_si256(top), index_mask));
+            // SAFETY: 4 in-bounds usize (64-bit on x86_64); unaligned store.
+            unsafe { _mm256_storeu_si256(out[4 * v..].as_mut_ptr().cast(), index) };
+        }
+        certain
+    }
+
+    /// Per lane, in registers: the largest and second largest packed approximate choice.
+    pub(super) struct Lanes {
+        top: [__m256d; V],
+        second: [__m256d; V],
+    }
+
+    /// Whether every value is in [0, 1] (false on NaN), vectorised with AVX2.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn all_in_unit(x: &[f64]) -> bool {
+        super::all_in_unit_impl(x)
+    }
+}
+
+/// Whether every value of `x` is in [0, 1] (false on NaN or infinity); branch-free, so that it vectorises.
+pub(crate) fn all_in_unit(x: &[f64]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { avx2::all_in_unit(x) };
+    }
+    all_in_unit_impl(x)
+}
+
+#[inline(always)]
+fn all_in_unit_impl(x: &[f64]) -> bool {
+    // `&`, not `&&`: no early exit inside a chunk, so the loop vectorises; NaN fails the range test.
+    x.chunks(256).all(|chunk| chunk.iter().fold(true, |ok, v| ok & (0.0..=1.0).contains(v)))
 }
 
 /// [`best_block`] without dispatch, for the test that all paths agree.

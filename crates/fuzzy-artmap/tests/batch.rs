@@ -8,8 +8,8 @@ use fuzzy_artmap::{
 };
 use proptest::prelude::*;
 
-/// A simplified ARTMAP with exactly these categories (weights in [0, 1], not necessarily boxes) and labels, built
-/// through the persistence format.
+/// A simplified ARTMAP with exactly these categories (complement-coded boxes) and labels, built through the
+/// persistence format.
 fn model(dim: usize, alpha: f64, weights: &[Vec<f64>], labels: &[i64]) -> SimplifiedArtmap {
     let p = SimplifiedArtmapParams { art_a: FuzzyArtParams { alpha, ..Default::default() }, ..Default::default() };
     let net = SimplifiedArtmap::new(p.check().unwrap(), dim).unwrap();
@@ -37,7 +37,15 @@ proptest! {
         corner_probes in prop::collection::vec(any::<prop::sample::Index>(), 0..8),
         alpha in prop_oneof![Just(0.001), 1e-6..3.0f64],
     ) {
-        let mut weights: Vec<Vec<f64>> = raw.iter().map(|w| w[..2 * dim].to_vec()).collect();
+        // Box k spans [min(r_k, r_M+k), max(..)]: w = (lower corner, 1 - upper corner), as training leaves it.
+        let mut weights: Vec<Vec<f64>> = raw
+            .iter()
+            .map(|r| {
+                let lo: Vec<f64> = (0..dim).map(|k| r[k].min(r[13 + k])).collect();
+                let hi: Vec<f64> = (0..dim).map(|k| r[k].max(r[13 + k])).collect();
+                lo.into_iter().chain(hi.into_iter().map(|h| 1.0 - h)).collect()
+            })
+            .collect();
         for d in &dups {
             let w = weights[d.index(weights.len())].clone();
             weights.push(w);

@@ -643,6 +643,17 @@ impl TryFrom<FuzzyArtRaw> for FuzzyArt {
             if let Some((k, v)) = c.w.iter().enumerate().find(|(_, v)| !(0.0..=1.0).contains(*v)) {
                 return Err(bad(format!("category {j} weight {k} = {v} is outside [0, 1]")));
             }
+            // Complement coding keeps every box the right way up: w_k <= a_k and w_{k+M} <= 1 - a_k for every
+            // pattern learned, so w_k + w_{k+M} <= 1 (up to rounding, hence the 1e-9). A file that breaks it
+            // holds a box whose lower corner is above its upper one, which no training can produce.
+            if let Some(k) = (0..raw.dim).find(|&k| c.w[k] + c.w[k + raw.dim] > 1.0 + 1e-9) {
+                let (lower, upper) = (c.w[k], 1.0 - c.w[k + raw.dim]);
+                return Err(bad(format!(
+                    "category {j} weights {k} and {} sum to more than 1: its box's lower corner {lower} is above \
+                     its upper corner {upper}",
+                    k + raw.dim
+                )));
+            }
             if c.count == 0 {
                 return Err(bad(format!("category {j} absorbed 0 patterns (a committed category absorbed >= 1)")));
             }

@@ -125,6 +125,15 @@ fn inconsistent_models_are_rejected() {
         ),
         ("unknown field", Box::new(|v| v["model"]["art_b"]["extra"] = 1.into())),
         ("zero count", Box::new(|v| v["model"]["art_b"]["categories"][0]["count"] = 0.into())),
+        (
+            "inverted box (w_k + w_k+M > 1)",
+            Box::new(|v| {
+                let m = v["model"]["art_a"]["dim"].as_u64().unwrap() as usize;
+                let w = &mut v["model"]["art_a"]["categories"][0]["w"];
+                w[0] = 0.9.into();
+                w[m] = 0.9.into();
+            }),
+        ),
     ];
     for (what, edit) in cases {
         let mut bad = v.clone();

@@ -5,6 +5,8 @@
 //! - [`ForceLimit`]: a hard force limit that protects the sensor and the parts. A reading at or
 //!   above the limit is an error and latches: every later motion is refused until the next trial.
 //!   This is independent of, and normally set above, the controller's own F_limit error zone.
+//!   A saturated or non-finite reading latches too: the load is then unknown and may well be
+//!   above the limit, so it cannot be the reading that lets the next motion through.
 //! - [`MotionLimit`]: bounds each commanded increment and the total displacement from the trial
 //!   start (a workspace box around the approach pose).
 //!
@@ -20,7 +22,28 @@ use crate::wrench::Wrench;
 pub struct ForceLimit<C> {
     inner: C,
     limit_n: f64,
-    tripped: Option<f64>,
+    tripped: Option<Latch>,
+}
+
+/// Why a [`ForceLimit`] latched; replayed as the error of every refused motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Latch {
+    /// The force magnitude reached the limit, N.
+    Force(f64),
+    /// The sensor saturated: the true load is unknown.
+    Saturated { component: &'static str, value: f64, range: f64 },
+    /// The sensor reported, or returned, a non-finite component.
+    Invalid { component: &'static str, value: f64 },
+}
+
+impl Latch {
+    fn error(self, limit_n: f64) -> CellError {
+        match self {
+            Latch::Force(magnitude_n) => CellError::ForceLimitExceeded { magnitude_n, limit_n },
+            Latch::Saturated { component, value, range } => CellError::Saturated { component, value, range },
+            Latch::Invalid { component, value } => CellError::InvalidReading { component, value },
+        }
+    }
 }
 
 impl<C> ForceLimit<C> {
@@ -41,9 +64,13 @@ impl<C> ForceLimit<C> {
         self.limit_n
     }
 
-    /// The magnitude that tripped the limit, if it is latched.
+    /// The force magnitude that tripped the limit (N), if it is latched; `f64::INFINITY` when a
+    /// saturated or non-finite reading latched it (the load is unknown).
     pub fn tripped(&self) -> Option<f64> {
-        self.tripped
+        self.tripped.map(|l| match l {
+            Latch::Force(magnitude_n) => magnitude_n,
+            Latch::Saturated { .. } | Latch::Invalid { .. } => f64::INFINITY,
+        })
     }
 
     /// The wrapped cell.
@@ -64,16 +91,33 @@ impl<C> ForceLimit<C> {
     fn check(&mut self, w: &Wrench) -> Result<(), CellError> {
         let magnitude_n = w.force_magnitude_n();
         if magnitude_n >= self.limit_n {
-            self.tripped = Some(magnitude_n);
-            return Err(CellError::ForceLimitExceeded { magnitude_n, limit_n: self.limit_n });
+            return Err(self.latch(Latch::Force(magnitude_n)));
         }
         Ok(())
+    }
+
+    fn latch(&mut self, why: Latch) -> CellError {
+        self.tripped = Some(why);
+        why.error(self.limit_n)
     }
 }
 
 impl<C: ForceSensor> ForceSensor for ForceLimit<C> {
     fn read_wrench(&mut self) -> Result<Wrench, CellError> {
-        let w = self.inner.read_wrench()?;
+        let w = match self.inner.read_wrench() {
+            Ok(w) => w,
+            Err(CellError::Saturated { component, value, range }) => {
+                return Err(self.latch(Latch::Saturated { component, value, range }));
+            }
+            Err(CellError::InvalidReading { component, value }) => {
+                return Err(self.latch(Latch::Invalid { component, value }));
+            }
+            Err(e) => return Err(e),
+        };
+        // Not every sensor keeps the trait's promise; a NaN force would compare below any limit.
+        if let Some((component, value)) = w.first_non_finite() {
+            return Err(self.latch(Latch::Invalid { component, value }));
+        }
         self.check(&w)?;
         Ok(w)
     }
@@ -81,8 +125,8 @@ impl<C: ForceSensor> ForceSensor for ForceLimit<C> {
 
 impl<C: Robot> Robot for ForceLimit<C> {
     fn move_relative(&mut self, increment: &PoseIncrement) -> Result<(), CellError> {
-        if let Some(magnitude_n) = self.tripped {
-            return Err(CellError::ForceLimitExceeded { magnitude_n, limit_n: self.limit_n });
+        if let Some(why) = self.tripped {
+            return Err(why.error(self.limit_n));
         }
         self.inner.move_relative(increment)
     }
@@ -223,6 +267,7 @@ mod tests {
     use super::*;
     use crate::cell::SplitCell;
     use crate::doubles::{RecordingRobot, ScriptedSensor};
+    use std::collections::VecDeque;
 
     fn bounds() -> MotionBounds {
         MotionBounds { max_step_m: 1e-3, max_step_rad: 0.02, max_travel_m: [2e-3; 3], max_travel_rad: [0.05; 3] }
@@ -241,6 +286,53 @@ mod tests {
         assert!(matches!(e, CellError::ForceLimitExceeded { magnitude_n, .. } if magnitude_n == 50.0));
         assert!(cell.move_relative(&PoseIncrement::ZERO).is_err(), "a tripped limit refuses motion");
         assert_eq!(cell.inner().robot.moves.len(), 1);
+    }
+
+    /// A sensor that returns what it is given, errors included, without validating anything.
+    struct RawSensor(VecDeque<Result<Wrench, CellError>>);
+
+    impl ForceSensor for RawSensor {
+        fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+            self.0.pop_front().unwrap_or(Ok(Wrench::ZERO))
+        }
+    }
+
+    fn guarded(readings: Vec<Result<Wrench, CellError>>) -> ForceLimit<SplitCell<RecordingRobot, RawSensor>> {
+        let cell = SplitCell { robot: RecordingRobot::default(), sensor: RawSensor(readings.into()) };
+        ForceLimit::new(cell, 40.0).unwrap()
+    }
+
+    #[test]
+    fn force_limit_latches_on_a_saturated_reading() {
+        // Used to pass the error through without latching, so the next motion went ahead with the load unknown.
+        let saturated = CellError::Saturated { component: "fz", value: -66.7, range: 66.7 };
+        let mut cell = guarded(vec![Err(saturated)]);
+        assert!(matches!(cell.read_wrench(), Err(CellError::Saturated { component: "fz", .. })));
+        let e = cell.move_relative(&PoseIncrement::ZERO).unwrap_err();
+        assert!(matches!(e, CellError::Saturated { component: "fz", .. }), "{e}");
+        assert_eq!(cell.tripped(), Some(f64::INFINITY));
+        assert!(cell.inner().robot.moves.is_empty(), "no motion after saturation");
+    }
+
+    #[test]
+    fn force_limit_latches_on_a_non_finite_reading_even_from_a_sensor_that_returns_it() {
+        // |F| = NaN compared below every limit: a NaN force went straight through the hard limit.
+        let nan = Wrench::new([f64::NAN, 0.0, 0.0], [0.0; 3]);
+        let mut cell = guarded(vec![Ok(nan)]);
+        assert!(matches!(cell.read_wrench(), Err(CellError::InvalidReading { component: "fx", .. })));
+        assert!(matches!(cell.move_relative(&PoseIncrement::ZERO), Err(CellError::InvalidReading { .. })));
+        let mut cell = guarded(vec![Err(CellError::InvalidReading { component: "my", value: f64::INFINITY })]);
+        assert!(cell.read_wrench().is_err());
+        assert!(cell.move_relative(&PoseIncrement::ZERO).is_err());
+        assert!(cell.inner().robot.moves.is_empty());
+    }
+
+    #[test]
+    fn force_limit_passes_other_errors_through_without_latching() {
+        let mut cell = guarded(vec![Err(CellError::Fault("cable".into()))]);
+        assert!(matches!(cell.read_wrench(), Err(CellError::Fault(_))));
+        assert!(cell.move_relative(&PoseIncrement::ZERO).is_ok());
+        assert_eq!(cell.tripped(), None);
     }
 
     #[test]

@@ -503,13 +503,20 @@ impl SimCell {
     /// it along -z from a safe height above the block at that lateral offset and orientation,
     /// in 0.1 mm steps with the full equilibrium and friction solve, and reports the sensor
     /// reading there. This is what the robot would feel after a vertical approach to that pose.
-    /// The cell starts a fresh trial (same geometry, no offset, seed 0) for every probe.
+    /// The cell starts a fresh trial (same geometry, no offset, seed 0) for every probe: see
+    /// [`SimCell::probe_seeded`] for another seed.
     ///
     /// Rejected: a pose that is not finite, and a tip deeper below the top face than the peg is
     /// long (the gripper would have entered the block, which is not modelled; the approach from
     /// above would also take an unbounded number of 0.1 mm steps). A reading that comes out not
     /// finite is an error, never a wrench with NaN in it.
     pub fn probe(&mut self, pose: &Pose) -> Result<ProbeResult, SimError> {
+        self.probe_seeded(pose, 0)
+    }
+
+    /// [`SimCell::probe`] with the trial's `seed` (the sensor's noise and bias, the robot's
+    /// positioning errors, when the configuration has any). The same seed gives the same reading.
+    pub fn probe_seeded(&mut self, pose: &Pose, seed: u64) -> Result<ProbeResult, SimError> {
         if !pose.components().iter().all(|v| v.is_finite()) {
             return Err(SimError::InvalidPose(format!("{pose:?}")));
         }
@@ -520,7 +527,7 @@ impl SimCell {
                 -pose.z_m
             )));
         }
-        self.begin_trial(&TrialSetup { geometry: self.geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed: 0 })?;
+        self.begin_trial(&TrialSetup { geometry: self.geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed })?;
         let goal = pose.to_body();
         let r = goal.rotation();
         let reach = self.model().peg.shape().bounding_radius() * r[(2, 0)].hypot(r[(2, 1)]);
@@ -570,9 +577,20 @@ impl SimCell {
     /// tip depth `depth_m` below the top face, peg aligned (rotation `rz_rad` about the axis):
     /// the force field a robot feels after a vertical approach to each offset. Row-major, y outer.
     ///
+    /// Grid point `k` (in output order) is probed with seed `seed + k` (wrapping), so noise, when
+    /// configured, is independent from point to point and the same sweep gives the same grid.
+    /// (With one seed for all, every point got the same six noise samples: a constant offset.)
+    ///
     /// At most [`MAX_SWEEP_POINTS`] grid points: the grid size is checked before anything is
     /// allocated or probed, so a tiny step over a wide range is an error, not an overflow.
-    pub fn sweep(&mut self, depth_m: f64, range_m: f64, step_m: f64, rz_rad: f64) -> Result<Vec<SweepPoint>, SimError> {
+    pub fn sweep(
+        &mut self,
+        depth_m: f64,
+        range_m: f64,
+        step_m: f64,
+        rz_rad: f64,
+        seed: u64,
+    ) -> Result<Vec<SweepPoint>, SimError> {
         if !(step_m.is_finite() && step_m > 0.0 && range_m.is_finite() && range_m >= 0.0 && depth_m.is_finite()) {
             return Err(SimError::InvalidPose(format!(
                 "sweep needs finite depth, range >= 0 and step > 0 (got {depth_m}, {range_m}, {step_m})"
@@ -594,7 +612,8 @@ impl SimCell {
             for i in -n..=n {
                 let (x, y) = (i as f64 * step_m, j as f64 * step_m);
                 let pose = Pose { x_m: x, y_m: y, z_m: -depth_m, rx_rad: 0.0, ry_rad: 0.0, rz_rad };
-                out.push(SweepPoint { x_m: x, y_m: y, probe: self.probe(&pose)? });
+                let point_seed = seed.wrapping_add(out.len() as u64);
+                out.push(SweepPoint { x_m: x, y_m: y, probe: self.probe_seeded(&pose, point_seed)? });
             }
         }
         Ok(out)

@@ -11,16 +11,16 @@ fn cell() -> SimCell {
 fn sweep_with_a_huge_grid_is_rejected_before_allocating() {
     let mut c = cell();
     // 2 m in steps of 1 um: 4e12 points (used to abort on a failed allocation).
-    let err = c.sweep(2e-3, 1.0, 1e-6, 0.0).unwrap_err();
+    let err = c.sweep(2e-3, 1.0, 1e-6, 0.0, 0).unwrap_err();
     assert!(matches!(err, SimError::InvalidPose(_)), "{err}");
     assert!(err.to_string().contains(&MAX_SWEEP_POINTS.to_string()), "{err}");
     // range / step near f64::MAX (used to panic on an integer overflow).
-    assert!(c.sweep(2e-3, 1e300, 1e-300, 0.0).is_err());
+    assert!(c.sweep(2e-3, 1e300, 1e-300, 0.0, 0).is_err());
 }
 
 #[test]
 fn sweep_of_a_single_point_still_works() {
-    let points = cell().sweep(2e-3, 0.0, 1e-3, 0.0).unwrap();
+    let points = cell().sweep(2e-3, 0.0, 1e-3, 0.0, 0).unwrap();
     assert_eq!(points.len(), 1);
 }
 
@@ -47,4 +47,29 @@ fn probe_never_returns_a_non_finite_wrench() {
             Err(e) => assert!(!e.to_string().is_empty()),
         }
     }
+}
+
+#[test]
+fn sweep_noise_is_independent_per_point_and_reproducible() {
+    // Every probe used seed 0, so a noisy sweep added the same six samples to every grid point.
+    let mut c = cell(); // default configuration: 0.03 N force noise
+    let above = -5e-3; // 5 mm above the block: free space, the reading is pure noise
+    let a = c.sweep(above, 1e-3, 1e-3, 0.0, 7).unwrap();
+    assert_eq!(a.len(), 9);
+    let fx: Vec<f64> = a.iter().map(|p| p.probe.wrench.fx_n).collect();
+    assert!(fx.iter().all(|v| *v != 0.0), "{fx:?}");
+    for i in 0..fx.len() {
+        for j in 0..i {
+            assert_ne!(fx[i], fx[j], "points {i} and {j} got the same noise: {fx:?}");
+        }
+    }
+    // Same seed, same grid; another seed, another grid.
+    let again: Vec<f64> = c.sweep(above, 1e-3, 1e-3, 0.0, 7).unwrap().iter().map(|p| p.probe.wrench.fx_n).collect();
+    assert_eq!(again, fx);
+    let other: Vec<f64> = c.sweep(above, 1e-3, 1e-3, 0.0, 8).unwrap().iter().map(|p| p.probe.wrench.fx_n).collect();
+    assert_ne!(other, fx);
+    // probe is probe_seeded with seed 0.
+    let pose = Pose { z_m: 5e-3, ..Pose::default() };
+    assert_eq!(c.probe(&pose).unwrap(), c.probe_seeded(&pose, 0).unwrap());
+    assert_ne!(c.probe_seeded(&pose, 1).unwrap().wrench, c.probe_seeded(&pose, 0).unwrap().wrench);
 }

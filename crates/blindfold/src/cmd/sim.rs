@@ -33,9 +33,12 @@ pub struct ProbeArgs {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Add the sensor's noise (default configuration, seed 0).
+    /// Add the sensor's noise (default configuration; see `--seed`).
     #[arg(long)]
     pub noise: bool,
+    /// Seed of the trial's random elements (sensor noise and bias, robot positioning errors).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Simulator configuration (TOML, `blindfold_sim::SimConfig`).
     #[arg(long = "sim-config", value_name = "FILE.toml")]
     pub sim_config: Option<PathBuf>,
@@ -62,6 +65,9 @@ pub struct SweepArgs {
     /// Add the sensor's noise.
     #[arg(long)]
     pub noise: bool,
+    /// Seed of the sweep: grid point k (in output order) is probed with seed SEED + k.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
     /// Output CSV file; standard output when absent.
     #[arg(long, value_name = "FILE.csv")]
     pub output: Option<PathBuf>,
@@ -122,7 +128,7 @@ fn probe(a: ProbeArgs) -> anyhow::Result<()> {
         ry_rad: p[4].to_radians(),
         rz_rad: p[5].to_radians(),
     };
-    let r: ProbeResult = cell.probe(&pose)?;
+    let r: ProbeResult = cell.probe_seeded(&pose, a.seed)?;
     if a.json {
         println!("{}", probe_json(&r));
     } else {
@@ -151,7 +157,7 @@ fn probe_json(r: &ProbeResult) -> serde_json::Value {
 
 fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     let mut cell = open(config(&a.sim_config, a.noise)?, a.geometry)?;
-    let points = cell.sweep(a.depth_mm * 1e-3, a.range_mm * 1e-3, a.step_mm * 1e-3, a.rz_deg.to_radians())?;
+    let points = cell.sweep(a.depth_mm * 1e-3, a.range_mm * 1e-3, a.step_mm * 1e-3, a.rz_deg.to_radians(), a.seed)?;
     let csv = sweep_csv(&points)?;
     match &a.output {
         // Atomically: a failed or interrupted run never leaves half a grid at `path`.
@@ -249,6 +255,7 @@ mod tests {
             step_mm: 1.0,
             rz_deg: 0.0,
             noise: false,
+            seed: 0,
             output: Some(output),
             sim_config: None,
         };

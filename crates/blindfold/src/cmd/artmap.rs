@@ -253,13 +253,7 @@ fn predict(a: PredictArgs) -> anyhow::Result<()> {
             right += usize::from(labels[i] == label);
         }
     }
-    let accuracy = table.labels.as_ref().map(|l| {
-        format!(
-            "accuracy: {:.2}% ({right}/{})",
-            if l.is_empty() { 100.0 } else { 100.0 * right as f64 / l.len() as f64 },
-            l.len()
-        )
-    });
+    let accuracy = table.labels.as_ref().map(|l| accuracy_line(right, l.len()));
     match &a.output {
         Some(path) => {
             write_atomic(path, out.as_bytes())?;
@@ -275,6 +269,14 @@ fn predict(a: PredictArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The accuracy line of `predict`. No rows, no accuracy: `0/0` is not 100 %.
+fn accuracy_line(right: usize, rows: usize) -> String {
+    if rows == 0 {
+        return "accuracy: n/a (no rows)".to_string();
+    }
+    format!("accuracy: {:.2}% ({right}/{rows})", 100.0 * right as f64 / rows as f64)
 }
 
 fn bench(a: BenchArgs) -> anyhow::Result<()> {
@@ -406,6 +408,13 @@ mod tests {
         a.epsilon = Some(0.01);
         assert!(format!("{:#}", fit(a).unwrap_err()).contains("epsilon"));
         assert!(!model.exists(), "no model written for rejected parameters");
+    }
+
+    #[test]
+    fn accuracy_of_no_rows_is_not_a_hundred_percent() {
+        assert_eq!(accuracy_line(0, 0), "accuracy: n/a (no rows)");
+        assert_eq!(accuracy_line(1, 4), "accuracy: 25.00% (1/4)");
+        assert_eq!(accuracy_line(4, 4), "accuracy: 100.00% (4/4)");
     }
 
     #[test]

@@ -156,6 +156,11 @@ fn probe_json(r: &ProbeResult) -> serde_json::Value {
 }
 
 fn sweep(a: SweepArgs) -> anyhow::Result<()> {
+    // Before minutes of probing, not after: the grid is only written once it is complete.
+    if let Some(path) = &a.output {
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+        anyhow::ensure!(dir.is_dir(), "cannot write {}: directory {} does not exist", path.display(), dir.display());
+    }
     let mut cell = open(config(&a.sim_config, a.noise)?, a.geometry)?;
     let points = cell.sweep(a.depth_mm * 1e-3, a.range_mm * 1e-3, a.step_mm * 1e-3, a.rz_deg.to_radians(), a.seed)?;
     let csv = sweep_csv(&points)?;
@@ -260,7 +265,7 @@ mod tests {
             sim_config: None,
         };
         let err = format!("{:#}", sweep(args(missing.clone())).unwrap_err());
-        assert!(err.contains("no-such-dir"), "{err}");
+        assert!(err.contains("no-such-dir") && err.contains("does not exist"), "checked before the sweep: {err}");
         // A rejected run keeps an existing file whole; a good one replaces it, leaving no temporary file.
         let existing = dir.path().join("grid.csv");
         std::fs::write(&existing, "old\n").unwrap();

@@ -37,15 +37,6 @@
 //!   through the traits, each pattern being the first reading in which the constraint answers a
 //!   primitive motion with 0.05 of the range; `data/pkb.json`, made on the default simulator, is
 //!   embedded ([`Pkb::shipped`]).
-//!
-//! # Known limitation
-//! With the paper's parameters (fast learning, `rho_a_bar = 0.2`) a learned pattern grows its
-//! category's box without bound, and contact patterns all lie within a few hundredths of 0.5, so
-//! one learned chamfer contact can capture the small wall contacts in the bore: the controller
-//! then steps between the walls (X+/X-) until the step budget. On the paper's Table 1 offsets
-//! this does not happen (22/22 inserted); on random offsets it often does: `blindfold campaign
-//! --protocol random --insertions 30` inserts 4/30 (seed 5) and 2/30 (seed 11) with learning on,
-//! 22/30 and 27/30 with `--learning off` (the PKB alone).
 //! - **EKB** ([`ekb`]): the pairs with provenance and the trained network, saved atomically after
 //!   every insertion with a schema version and a CRC-32; a corrupt file is an error and is never
 //!   overwritten.
@@ -64,6 +55,21 @@
 //! assert_eq!(knowledge.predict(&p)?.motion, PrimitiveMotion::ZMinus);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
+//!
+//! # Known limitation
+//! On-line learning does not pay off on random offsets. The pairs learned are right (lateral
+//! motions that lifted the peg off the chamfer, learned on the chamfer only), but they are
+//! chamfer grazes: a lateral component of 1-2 N next to 2-5 N of chamfer fz, which every other
+//! chamfer or wall contact shares and the Z- (free-space) point does not. In the L1 geometry of
+//! Fuzzy ART they then capture small bore-wall contacts (which the PKB alone answers Z-) and
+//! chamfer contacts of the opposite lateral sign; with 0.5 mm steps against 0.1 mm clearance the
+//! controller steps between walls until the step budget. With `rho_a_bar = 0.2` the pairs grow
+//! the PKB categories' boxes (no new category is committed); at `rho_a_bar = 0.999` they stay
+//! points and still capture, less often. `blindfold campaign --protocol random --insertions 30`:
+//! 4/30 (seed 5) and 2/30 (seed 11) with learning on, 22/30 and 27/30 with `--learning off`;
+//! `free_space_threshold_n = 6.67` with `rho_a_bar = 0.999` brings learning on level with the
+//! PKB alone (Table 1 stays 22/22). The PKB alone fails about a quarter of random insertions in
+//! step-quantisation limit cycles. Evidence, table and commands: `docs/EXPERIMENTS.md`.
 #![deny(missing_docs)]
 
 pub mod bench;

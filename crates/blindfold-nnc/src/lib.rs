@@ -67,9 +67,9 @@
 //! the PKB categories' boxes (no new category is committed); at `rho_a_bar = 0.999` they stay
 //! points and still capture, less often. `blindfold campaign --protocol random --insertions 30`:
 //! 4/30 (seed 5) and 2/30 (seed 11) with learning on, 22/30 and 27/30 with `--learning off`;
-//! `free_space_threshold_n = 6.67` with `rho_a_bar = 0.999` brings learning on level with the
-//! PKB alone (Table 1 stays 22/22). The PKB alone fails about a quarter of random insertions in
-//! step-quantisation limit cycles. Evidence, table and commands: `docs/EXPERIMENTS.md`.
+//! `free_space_threshold_n = 6.67` with `rho_a_bar = 0.999` brings learning on close to the PKB
+//! alone (114/150 vs 120/150 over five seeds; Table 1 stays 22/22). The PKB alone fails about a
+//! fifth of random insertions in step-quantisation limit cycles. Evidence, table and commands: `docs/EXPERIMENTS.md`.
 #![deny(missing_docs)]
 
 pub mod bench;

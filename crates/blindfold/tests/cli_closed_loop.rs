@@ -192,3 +192,22 @@ fn insert_with_negative_offsets_writes_one_csv_row_per_step_and_persists_the_ekb
     assert!(out.status.success());
     assert_eq!(ekb_counts(&ekb_show(&ekb).1).0, 2);
 }
+
+#[test]
+fn insertions_count_is_refused_for_table1_instead_of_ignored() {
+    let out = run(blindfold().args(["campaign", "--insertions", "3"]));
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("--insertions applies to --protocol random"), "{}", text(&out.stderr));
+}
+
+#[test]
+fn trace_and_record_outputs_to_a_missing_directory_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-dir");
+    let out = run(blindfold()
+        .args(["insert", "--geometry", "circular", "--offset", "0,0,0", "--trace"])
+        .arg(missing.join("t.csv")));
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("t.csv"), "{}", text(&out.stderr));
+    assert!(!missing.exists(), "nothing half-written");
+}

@@ -6,6 +6,7 @@
 //! is an integer class label. Values are never rescaled or clipped: a value outside [0, 1] is an error naming its
 //! line and column.
 
+use super::write_atomic;
 use anyhow::{Context as _, bail};
 use fuzzy_artmap::{
     Epochs, FuzzyArtParams, MatchTracking, OverflowPolicy, SearchRule, SimplifiedArtmap, SimplifiedArtmapParams,
@@ -185,25 +186,6 @@ fn read_csv(path: &Path, features: Option<usize>) -> anyhow::Result<Table> {
         inputs.push(x);
     }
     Ok(Table { inputs, labels: has_label.then_some(labels) })
-}
-
-/// Writes `contents` to `path` atomically: a temporary file in the same directory, flushed to disk, then renamed
-/// over `path`. A failure never leaves a half-written file at `path`.
-pub(crate) fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let file_name = path.file_name().with_context(|| format!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("writing {}", path.display()));
-    }
-    Ok(())
 }
 
 fn fit(a: FitArgs) -> anyhow::Result<()> {

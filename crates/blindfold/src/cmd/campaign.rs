@@ -3,7 +3,6 @@
 
 use super::cell::{CellArgs, open_cell};
 use super::pkb::{load_config, load_pkb};
-use anyhow::Context as _;
 use blindfold_core::paper::TABLE1;
 use blindfold_core::record::{CampaignRecord, InsertionRecord};
 use blindfold_nnc::{CampaignOptions, Protocol, run_campaign};
@@ -24,9 +23,9 @@ pub struct CampaignArgs {
     /// The protocol.
     #[arg(long, value_enum, default_value_t = ProtocolKind::Table1)]
     pub protocol: ProtocolKind,
-    /// Number of insertions of the random protocol.
-    #[arg(long, default_value_t = 22)]
-    pub insertions: usize,
+    /// Number of insertions of the random protocol (22 when absent; Table 1 always has its 22).
+    #[arg(long)]
+    pub insertions: Option<usize>,
     /// Override the protocol's learning flags for every insertion (e.g. `--protocol random
     /// --learning off` runs the PKB alone on random offsets).
     #[arg(long, value_enum)]
@@ -62,8 +61,13 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     let cfg = load_config(args.config.as_deref())?;
     let pkb = load_pkb(args.pkb.as_deref(), &cfg)?;
     let mut protocol = match args.protocol {
-        ProtocolKind::Table1 => Protocol::table1(),
-        ProtocolKind::Random => Protocol::random(args.insertions, args.seed),
+        ProtocolKind::Table1 => {
+            if args.insertions.is_some() {
+                anyhow::bail!("--insertions applies to --protocol random; Table 1 has its own 22 insertions");
+            }
+            Protocol::table1()
+        }
+        ProtocolKind::Random => Protocol::random(args.insertions.unwrap_or(22), args.seed),
     };
     if let Some(l) = args.learning {
         for p in &mut protocol.insertions {
@@ -86,8 +90,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     print_table(&record, args.protocol == ProtocolKind::Table1);
     if let Some(path) = &args.json {
-        std::fs::write(path, serde_json::to_string_pretty(&record)? + "\n")
-            .with_context(|| format!("writing {}", path.display()))?;
+        super::write_atomic(path, (serde_json::to_string_pretty(&record)? + "\n").as_bytes())?;
         println!("wrote {}", path.display());
     }
     if let Some(dir) = &args.report {

@@ -91,8 +91,7 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
         write_trace_csv(&record, path)?;
     }
     if let Some(path) = &args.json {
-        std::fs::write(path, serde_json::to_string_pretty(&record)? + "\n")
-            .with_context(|| format!("writing {}", path.display()))?;
+        super::write_atomic(path, (serde_json::to_string_pretty(&record)? + "\n").as_bytes())?;
     }
     print_summary(&record);
     if record.success { Ok(()) } else { anyhow::bail!("the insertion did not succeed: {:?}", record.outcome) }
@@ -121,7 +120,7 @@ fn print_summary(r: &InsertionRecord) {
 
 /// Writes one CSV row per step.
 pub fn write_trace_csv(r: &InsertionRecord, path: &Path) -> anyhow::Result<()> {
-    let mut w = csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
         "step",
         "motion",
@@ -162,6 +161,6 @@ pub fn write_trace_csv(r: &InsertionRecord, path: &Path) -> anyhow::Result<()> {
         row.push(format!("{:.3}", s.processing_time_s * 1e6));
         w.write_record(&row)?;
     }
-    w.flush()?;
-    Ok(())
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("formatting the trace CSV: {e}"))?;
+    super::write_atomic(path, &bytes)
 }

@@ -9,3 +9,26 @@ pub mod insert;
 pub mod pkb;
 pub mod report;
 pub mod sim;
+
+use anyhow::Context as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// Writes `contents` to `path` atomically: a temporary file in the same directory, flushed to disk, then renamed
+/// over `path`. A failure never leaves a half-written file at `path`.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let file_name = path.file_name().with_context(|| format!("{} is not a file path", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("writing {}", path.display()));
+    }
+    Ok(())
+}

@@ -70,8 +70,7 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
             if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             }
-            std::fs::write(&args.output, pkb.to_json())
-                .with_context(|| format!("writing {}", args.output.display()))?;
+            super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
             print_pkb(&pkb);
             println!("wrote {}", args.output.display());
             Ok(())

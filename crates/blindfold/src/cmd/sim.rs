@@ -167,7 +167,7 @@ fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     match &a.output {
         // Atomically: a failed or interrupted run never leaves half a grid at `path`.
         Some(path) => {
-            super::artmap::write_atomic(path, &csv)?;
+            super::write_atomic(path, &csv)?;
             eprintln!("wrote {} grid points to {}", points.len(), path.display());
         }
         None => std::io::stdout().lock().write_all(&csv).context("writing the sweep to stdout")?,

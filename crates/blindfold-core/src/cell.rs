@@ -141,6 +141,20 @@ pub struct TrialSetup {
     pub seed: u64,
 }
 
+impl TrialSetup {
+    /// Builds a setup from the user's units, as the paper's Table 1 and the CLI give them: offsets
+    /// in millimetres and the orientation offset in degrees.
+    pub fn from_mm_deg(geometry: Geometry, offset_mm: [f64; 2], offset_deg: f64, seed: u64) -> Self {
+        TrialSetup {
+            geometry,
+            dx_m: offset_mm[0] * 1e-3,
+            dy_m: offset_mm[1] * 1e-3,
+            drz_rad: offset_deg.to_radians(),
+            seed,
+        }
+    }
+}
+
 /// Contact state of the peg, known only to a simulator (evaluation, never control).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -223,5 +237,19 @@ impl<T: Workcell + ?Sized> Workcell for &mut T {
     }
     fn ground_truth(&self) -> Option<GroundTruth> {
         (**self).ground_truth()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trial_setup_converts_user_units_to_si() {
+        let s = TrialSetup::from_mm_deg(Geometry::Square, [-2.5, 0.19], 90.0, 7);
+        assert_eq!(s.dx_m, -2.5e-3);
+        assert!((s.dy_m - 0.19e-3).abs() < 1e-15);
+        assert!((s.drz_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert_eq!((s.geometry, s.seed), (Geometry::Square, 7));
     }
 }

@@ -179,13 +179,12 @@ pub fn run_campaign<C: Workcell>(
             (Some(k), KnowledgeStart::Continue, _) => k,
             _ => fresh()?,
         };
-        let setup = TrialSetup {
-            geometry: plan.geometry,
-            dx_m: plan.offset_mm[0] * 1e-3,
-            dy_m: plan.offset_mm[1] * 1e-3,
-            drz_rad: plan.offset_deg.to_radians(),
-            seed: trial_seed(options.seed, plan.index),
-        };
+        let setup = TrialSetup::from_mm_deg(
+            plan.geometry,
+            plan.offset_mm,
+            plan.offset_deg,
+            trial_seed(options.seed, plan.index),
+        );
         cell.begin_trial(&setup).map_err(|source| CampaignError::Setup { index: plan.index, source })?;
         let meta = InsertionMeta { index: plan.index, geometry: plan.geometry, learning: plan.learning };
         let run = controller.insert(cell, &mut kb, &meta)?;

@@ -140,13 +140,7 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
         }
     };
     let mut sim = blindfold_sim::SimCell::new(sim_config)?;
-    let setup = TrialSetup {
-        geometry: args.geometry,
-        dx_m: dx * 1e-3,
-        dy_m: dy * 1e-3,
-        drz_rad: drz.to_radians(),
-        seed: args.seed,
-    };
+    let setup = TrialSetup::from_mm_deg(args.geometry, [dx, dy], drz, args.seed);
     sim.begin_trial(&setup).context("setting up the simulated part")?;
     let cell = Arc::new(Mutex::new(sim));
 

@@ -73,13 +73,7 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
     };
     let mut cell = open_cell(&args.cell)?;
     let [dx, dy, drz] = args.offset;
-    let setup = TrialSetup {
-        geometry: args.geometry,
-        dx_m: dx * 1e-3,
-        dy_m: dy * 1e-3,
-        drz_rad: drz.to_radians(),
-        seed: args.seed,
-    };
+    let setup = TrialSetup::from_mm_deg(args.geometry, [dx, dy], drz, args.seed);
     cell.begin_trial(&setup).context("setting up the trial")?;
     let meta = InsertionMeta { index: completed + 1, geometry: args.geometry, learning: args.learning == OnOff::On };
     let run = Controller::new(cfg).insert(&mut cell, &mut knowledge, &meta)?;

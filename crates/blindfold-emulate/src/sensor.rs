@@ -105,13 +105,21 @@ impl SensorEmulator {
     /// Binds the RDT socket (and the calibration listener) and starts serving `cell`'s wrench.
     ///
     /// # Errors
-    /// Socket errors, or a non-positive rate.
+    /// Socket errors, a rate outside (0, 10000] Hz, or `records_per_datagram` outside
+    /// 1..=[`MAX_RECORDS_PER_DATAGRAM`].
     pub fn start<W: Workcell + Send + 'static>(
         settings: SensorEmulatorSettings,
         cell: Arc<Mutex<W>>,
     ) -> std::io::Result<SensorEmulator> {
         if !(settings.rate_hz.is_finite() && settings.rate_hz > 0.0 && settings.rate_hz <= 10_000.0) {
             return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "rate_hz must be in (0, 10000]"));
+        }
+        // Refused rather than clamped: a clamped value would run a different test than asked for.
+        if !(1..=MAX_RECORDS_PER_DATAGRAM).contains(&settings.records_per_datagram) {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("records_per_datagram must be in 1..={MAX_RECORDS_PER_DATAGRAM}"),
+            ));
         }
         let socket = UdpSocket::bind(settings.listen)?;
         socket.set_nonblocking(true)?;
@@ -223,7 +231,7 @@ fn stream<W: Workcell + Send>(
     control: Arc<Mutex<Control>>,
 ) {
     let period = Duration::from_secs_f64(1.0 / s.rate_hz);
-    let per_buffered = s.records_per_datagram.clamp(1, MAX_RECORDS_PER_DATAGRAM);
+    let per_buffered = s.records_per_datagram;
     let mut client: Option<SocketAddr> = None;
     let mut buffered = false;
     let mut remaining: Option<u32> = None;

@@ -287,3 +287,31 @@ fn sensor_dropout_ends_in_a_safe_stop_with_no_motion_after_it() {
     assert!(c.robot.fault().is_none());
     remu.stop();
 }
+
+#[test]
+fn sensor_emulator_refuses_records_per_datagram_it_cannot_send_instead_of_clamping() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    for n in [0, blindfold_netft::frame::MAX_RECORDS_PER_DATAGRAM + 1] {
+        let s = SensorEmulatorSettings {
+            records_per_datagram: n,
+            ..SensorEmulatorSettings::new("127.0.0.1:0".parse().unwrap())
+        };
+        let Err(e) = SensorEmulator::start(s, Arc::clone(&cell)) else { panic!("accepted {n} records per datagram") };
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput, "{n}: {e}");
+    }
+}
+
+#[test]
+fn robot_emulator_refuses_a_nan_or_zero_limit_and_a_zero_cycle() {
+    let cell = Arc::new(Mutex::new(Recording::default()));
+    let target = "127.0.0.1:9".parse().unwrap();
+    let bad = [
+        RobotEmulatorSettings { max_mm_per_cycle: f64::NAN, ..RobotEmulatorSettings::new(target) },
+        RobotEmulatorSettings { max_deg_per_cycle: 0.0, ..RobotEmulatorSettings::new(target) },
+        RobotEmulatorSettings { cycle: Duration::ZERO, ..RobotEmulatorSettings::new(target) },
+    ];
+    for s in bad {
+        let e = RobotEmulator::start(s.clone(), Arc::clone(&cell)).err().unwrap_or_else(|| panic!("accepted {s:?}"));
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput, "{e}");
+    }
+}

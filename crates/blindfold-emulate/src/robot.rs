@@ -158,11 +158,23 @@ impl RobotEmulator {
     /// Starts clocking datagrams to `settings.target`, moving `cell`.
     ///
     /// # Errors
-    /// Socket errors.
+    /// Socket errors; `InvalidInput` for a zero cycle or a correction limit that is not finite
+    /// and > 0 (a NaN limit would never stop the robot).
     pub fn start<W: Workcell + Send + 'static>(
         settings: RobotEmulatorSettings,
         cell: Arc<Mutex<W>>,
     ) -> std::io::Result<RobotEmulator> {
+        let invalid = |m: &str| std::io::Error::new(std::io::ErrorKind::InvalidInput, m.to_string());
+        if settings.cycle.is_zero() {
+            return Err(invalid("cycle must be > 0"));
+        }
+        for (name, v) in
+            [("max_mm_per_cycle", settings.max_mm_per_cycle), ("max_deg_per_cycle", settings.max_deg_per_cycle)]
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(&format!("{name} = {v}: must be finite and > 0")));
+            }
+        }
         let socket = UdpSocket::bind(settings.bind)?;
         let local = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));

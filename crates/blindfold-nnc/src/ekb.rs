@@ -199,15 +199,19 @@ pub fn write_atomic(path: &Path, bytes: &[u8], fault: SaveFault) -> Result<(), E
         .file_name()
         .ok_or_else(|| io(std::io::Error::new(std::io::ErrorKind::InvalidInput, "the EKB path has no file name")))?;
     let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
-        f.write_all(bytes).map_err(io)?;
-        f.sync_all().map_err(io)?;
-    }
-    if fault == SaveFault::BeforeRename {
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        f.write_all(bytes)?;
+        f.sync_all()
+    });
+    if fault == SaveFault::BeforeRename && written.is_ok() {
         return Err(io(std::io::Error::other("simulated crash before rename")));
     }
-    std::fs::rename(&tmp, path).map_err(io)?;
+    // A failed write (disk full) or rename (the target is a directory) must not leave a
+    // half-written temporary file behind.
+    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
     // Make the rename itself durable. Opening a directory for fsync works on Unix; elsewhere skip.
     #[cfg(unix)]
     std::fs::File::open(&dir).and_then(|d| d.sync_all()).map_err(io)?;

@@ -114,3 +114,15 @@ fn missing_file_is_none_not_an_error() {
     let dir = tempfile::tempdir().unwrap();
     assert!(Ekb::load_if_exists(&dir.path().join("absent.json")).unwrap().is_none());
 }
+
+#[test]
+fn a_failed_save_leaves_no_temporary_file_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    // The target is a non-empty directory: writing the temporary file works, the rename fails.
+    let path = dir.path().join("ekb.json");
+    std::fs::create_dir(&path).unwrap();
+    std::fs::write(path.join("keep"), b"x").unwrap();
+    assert!(matches!(ekb(1).save(&path), Err(EkbError::Io { .. })));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("ekb.json")], "a temporary file was left behind");
+}

@@ -119,6 +119,14 @@ fn cycle(ms: f64) -> anyhow::Result<Duration> {
     Ok(Duration::from_secs_f64(ms / 1000.0))
 }
 
+/// `--duration-s`: `Duration::from_secs_f64` would panic on a negative, NaN or huge value.
+fn duration(s: f64) -> anyhow::Result<Duration> {
+    match Duration::try_from_secs_f64(s) {
+        Ok(d) if !d.is_zero() => Ok(d),
+        _ => bail!("--duration-s {s}: must be a finite number of seconds > 0"),
+    }
+}
+
 /// Runs `blindfold emulate`.
 pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     if args.bench_latency {
@@ -129,6 +137,8 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     let netft_listen = loopback("--netft-listen", args.netft_listen)?;
     let calib_listen = loopback("--calib-listen", args.calib_listen)?;
     let [dx, dy, drz] = parse_offset(&args.offset)?;
+    let cycle = cycle(args.cycle_ms)?;
+    let duration = args.duration_s.map(duration).transpose()?;
     let calibration =
         Calibration::new(args.force_units, args.torque_units, args.counts_per_force, args.counts_per_torque)?;
 
@@ -159,12 +169,12 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
         RobotEmulatorSettings {
             bind: rsi_bind,
             sentype: args.sentype.clone(),
-            cycle: cycle(args.cycle_ms)?,
+            cycle,
             max_late: args.max_late,
             max_mm_per_cycle: args.max_mm_per_cycle,
             max_deg_per_cycle: args.max_deg_per_cycle,
             cycles: args.cycles,
-            duration: args.duration_s.map(Duration::from_secs_f64),
+            duration,
             count_late_before_first_reply: args.strict_start,
             ..RobotEmulatorSettings::new(target)
         },

@@ -83,3 +83,30 @@ fn emulate_refuses_non_loopback_addresses() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("loopback"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// Runs `blindfold ARGS` and checks it failed with a clean error naming `flag` (exit code 1), not
+/// a panic (exit code 101).
+fn refused(args: &[&str], flag: &str) {
+    let out = Command::new(env!("CARGO_BIN_EXE_blindfold")).args(args).stdin(Stdio::null()).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+    assert!(stderr.contains(flag) && !stderr.contains("panicked"), "{args:?}: {stderr}");
+}
+
+#[test]
+fn absurd_durations_on_the_command_line_are_errors_not_panics() {
+    let quiet = ["--netft-listen", "127.0.0.1:0", "--calib-listen", "127.0.0.1:0"];
+    for d in ["nan", "1e30", "0"] {
+        let mut a = vec!["emulate", "--rsi-target", "127.0.0.1:9", "--duration-s", d];
+        a.extend(quiet);
+        refused(&a, "--duration-s");
+    }
+    let cell = ["insert", "--cell", "rsi", "--robot-listen", "127.0.0.1:0", "--netft", "127.0.0.1:9"];
+    for (flag, v) in
+        [("--rsi-cycle-ms", "1e30"), ("--rsi-connect-timeout-s", "1e30"), ("--rsi-connect-timeout-s", "nan")]
+    {
+        let mut a = cell.to_vec();
+        a.extend([flag, v]);
+        refused(&a, flag);
+    }
+}

@@ -141,22 +141,26 @@ pub fn open_network_cell(a: &RsiCellArgs) -> anyhow::Result<NetworkCell> {
         (None, true) => listen.ip(),
         (None, false) => anyhow::bail!("--cell rsi: give --robot-ip, the robot controller's address"),
     };
-    if !(a.rsi_cycle_ms.is_finite() && a.rsi_cycle_ms > 0.0) {
-        anyhow::bail!("--rsi-cycle-ms {}: must be > 0", a.rsi_cycle_ms);
-    }
-    if !(a.rsi_connect_timeout_s.is_finite() && a.rsi_connect_timeout_s > 0.0) {
-        anyhow::bail!("--rsi-connect-timeout-s {}: must be > 0", a.rsi_connect_timeout_s);
-    }
+    // `Duration::from_secs_f64` panics on values beyond its range (e.g. `1e30`): convert with the
+    // fallible form so an absurd value is an error, not a crash.
+    let cycle = Duration::try_from_secs_f64(a.rsi_cycle_ms / 1000.0)
+        .ok()
+        .filter(|d| !d.is_zero())
+        .with_context(|| format!("--rsi-cycle-ms {}: must be > 0 (4 with IPO_FAST)", a.rsi_cycle_ms))?;
+    let connect_timeout = Duration::try_from_secs_f64(a.rsi_connect_timeout_s)
+        .ok()
+        .filter(|d| !d.is_zero())
+        .with_context(|| format!("--rsi-connect-timeout-s {}: must be a finite number > 0", a.rsi_connect_timeout_s))?;
     let rsi = RsiSettings {
         listen,
         robot_ip,
         robot_port: None,
         sentype: a.sentype.clone(),
-        cycle: Duration::from_secs_f64(a.rsi_cycle_ms / 1000.0),
+        cycle,
         max_mm_per_cycle: a.rsi_max_mm_per_cycle,
         max_deg_per_cycle: a.rsi_max_deg_per_cycle,
         watchdog: Duration::from_millis(a.rsi_watchdog_ms),
-        connect_timeout: Duration::from_secs_f64(a.rsi_connect_timeout_s),
+        connect_timeout,
         ..RsiSettings::default()
     }
     .check()?;
@@ -177,7 +181,7 @@ pub fn open_network_cell(a: &RsiCellArgs) -> anyhow::Result<NetworkCell> {
     })
     .with_context(|| format!("connecting to the Net F/T at {netft}"))?;
     robot
-        .wait_connected(Duration::from_secs_f64(a.rsi_connect_timeout_s))
+        .wait_connected(connect_timeout)
         .with_context(|| format!("waiting for the robot's RSI datagrams on {listen}"))?;
     Ok(NetworkCell { robot, sensor, fault: None })
 }

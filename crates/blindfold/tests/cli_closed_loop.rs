@@ -211,3 +211,23 @@ fn trace_and_record_outputs_to_a_missing_directory_fail_cleanly() {
     assert!(text(&out.stderr).contains("t.csv"), "{}", text(&out.stderr));
     assert!(!missing.exists(), "nothing half-written");
 }
+
+#[test]
+fn an_unwritable_output_is_refused_before_the_cell_is_driven() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-dir");
+    let ekb = dir.path().join("ekb.json");
+    for cmd in [&["campaign", "--protocol", "random", "--insertions", "2"][..], &["insert"][..]] {
+        // The EKB is written after every insertion: its absence shows that nothing was run
+        // (before the check, the insertions ran and their record was then lost).
+        let out = run(blindfold().args(cmd).arg("--ekb").arg(&ekb).arg("--json").arg(missing.join("out.json")));
+        assert!(!out.status.success(), "{cmd:?}");
+        assert!(text(&out.stderr).contains("out.json"), "{cmd:?}: {}", text(&out.stderr));
+        assert!(!ekb.exists(), "{cmd:?} drove the cell before failing");
+        assert!(text(&out.stdout).is_empty(), "{cmd:?}: {}", text(&out.stdout));
+        let out = run(blindfold().args(cmd).arg("--ekb").arg(missing.join("ekb.json")));
+        assert!(!out.status.success() && text(&out.stderr).contains("ekb.json"), "{cmd:?}: {}", text(&out.stderr));
+        assert!(text(&out.stdout).is_empty(), "{cmd:?}: {}", text(&out.stdout));
+    }
+    assert!(!missing.exists());
+}

@@ -74,6 +74,9 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
             p.learning = l == super::insert::OnOff::On;
         }
     }
+    for path in [&args.ekb, &args.json].into_iter().flatten() {
+        super::check_writable(path)?;
+    }
     let mut cell = open_cell(&args.cell)?;
     let bar = indicatif::ProgressBar::new(protocol.insertions.len() as u64);
     bar.set_style(

@@ -71,6 +71,9 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
         Some(ekb) => (ekb.knowledge, ekb.insertions_completed),
         None => (Knowledge::from_pkb(&pkb, cfg.network())?, 0),
     };
+    for path in [&args.ekb, &args.trace, &args.json].into_iter().flatten() {
+        super::check_writable(path)?;
+    }
     let mut cell = open_cell(&args.cell)?;
     let [dx, dy, drz] = args.offset;
     let setup = TrialSetup::from_mm_deg(args.geometry, [dx, dy], drz, args.seed);

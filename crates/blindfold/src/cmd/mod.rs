@@ -32,3 +32,19 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// Fails now if `path` cannot be written by [`write_atomic`] (missing directory, no permission, a
+/// directory in the way), by creating and removing the temporary file it would use. Commands call
+/// it for every output before they drive the cell, so an insertion or a whole campaign is never
+/// done and then lost because its result had nowhere to go.
+pub fn check_writable(path: &Path) -> anyhow::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let file_name = path.file_name().with_context(|| format!("{} is not a file path", path.display()))?;
+    if path.is_dir() {
+        anyhow::bail!("cannot write {}: it is a directory", path.display());
+    }
+    let tmp = dir.join(format!(".{}.tmp-{}", file_name.to_string_lossy(), std::process::id()));
+    std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", path.display()))?;
+    let _ = std::fs::remove_file(&tmp);
+    Ok(())
+}

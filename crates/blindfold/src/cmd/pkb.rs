@@ -60,6 +60,10 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
     match cmd {
         PkbCommand::Teach(args) => {
             let cfg = load_config(args.config.as_deref())?;
+            if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            }
+            super::check_writable(&args.output)?;
             let mut cell = open_cell(&args.cell)?;
             let source = format!("{:?} cell", args.cell.cell).to_lowercase();
             let source = match &args.cell.sim_config {
@@ -67,9 +71,6 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
                 None => format!("{source} (default configuration)"),
             };
             let pkb = teach_pkb(&mut cell, &cfg, args.seed, &source).context("teaching the PKB")?;
-            if let Some(dir) = args.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-            }
             super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
             print_pkb(&pkb);
             println!("wrote {}", args.output.display());

@@ -36,6 +36,13 @@ impl FakeRobot {
                 }
                 thread::sleep(cycle);
             }
+            // On a loaded machine a reply can miss the one-cycle wait and is then read a cycle
+            // later, so a backlog builds up; read what is still queued, or the last corrections
+            // sent would be missing from `replies`.
+            socket.set_read_timeout(Some(Duration::from_millis(200))).unwrap();
+            while let Ok((n, _)) = socket.recv_from(&mut buf) {
+                r.lock().unwrap().push(SensorReply::parse(&buf[..n], "ImFree").unwrap());
+            }
         });
         FakeRobot { replies, stop, handle: Some(handle) }
     }

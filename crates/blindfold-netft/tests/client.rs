@@ -143,7 +143,9 @@ fn frozen_ft_sequence_is_a_stale_sensor_fault() {
     // rdt_sequence advances (the box is alive) but ft_sequence is stuck (the sensor is not).
     let d: Vec<Vec<u8>> = (0..150).map(|k| rec(k, 7, 0)).collect();
     let (addr, sensor) = scripted_sensor(d, Duration::from_millis(2));
-    let s = NetFtSettings { stale_after: Duration::from_millis(60), fresh_samples: 1, ..settings(addr) };
+    // fresh_samples 0: the read does not wait for a new record, so a sender thread descheduled
+    // on a loaded machine cannot turn the stale fault into a dropout (NoData) instead.
+    let s = NetFtSettings { stale_after: Duration::from_millis(60), fresh_samples: 0, ..settings(addr) };
     let mut ft = NetFtSensor::connect(s).unwrap();
     std::thread::sleep(Duration::from_millis(100));
     let e = ft.read_wrench().unwrap_err();

@@ -242,7 +242,8 @@ fn injected_status_fault_and_frozen_sensor_stop_the_controller() {
     let mut ft2 = {
         emu.inject(Injection::None);
         drop(ft);
-        NetFtSensor::connect(netft(emu.rdt_addr())).unwrap()
+        // fresh_samples 0: a descheduled emulator cannot turn the stale fault into a dropout.
+        NetFtSensor::connect(NetFtSettings { fresh_samples: 0, ..netft(emu.rdt_addr()) }).unwrap()
     };
     emu.inject(Injection::FreezeFtSequence);
     std::thread::sleep(Duration::from_millis(250));

@@ -285,7 +285,8 @@ impl RobotFrame {
                     let d =
                         attr(attrs, "D").ok_or(FrameError::MissingAttribute { element: "Delay", attribute: "D" })?;
                     let d = number(d, "Delay", "D")?;
-                    if d < 0.0 || d.fract() != 0.0 {
+                    // 2^64 and beyond would saturate in the cast: a made-up count, not the robot's.
+                    if d < 0.0 || d.fract() != 0.0 || d >= 18_446_744_073_709_551_616.0 {
                         return Err(FrameError::BadNumber { element: "Delay", attribute: "D" });
                     }
                     f.delay = Some(d as u64);

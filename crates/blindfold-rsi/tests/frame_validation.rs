@@ -110,6 +110,14 @@ fn bad_numbers_and_missing_attributes_are_typed_errors() {
 }
 
 #[test]
+fn a_delay_count_beyond_u64_is_refused_not_saturated() {
+    let huge = b"<Rob><Delay D=\"1e30\"/><IPOC>1</IPOC></Rob>";
+    assert_eq!(RobotFrame::parse(huge), Err(FrameError::BadNumber { element: "Delay", attribute: "D" }));
+    let big = b"<Rob><Delay D=\"1e15\"/><IPOC>1</IPOC></Rob>";
+    assert_eq!(RobotFrame::parse(big).unwrap().delay, Some(1_000_000_000_000_000));
+}
+
+#[test]
 fn garbage_and_binary_never_panic() {
     let cases: [&[u8]; 7] = [
         b"<Rob",

@@ -98,6 +98,11 @@ impl NetFtSettings {
         if self.fresh_samples > 1000 {
             return Err(NetFtError::Config { name: "fresh_samples", reason: "must be <= 1000" });
         }
+        // `Calibration`'s fields are public: a fixed one may have been built without
+        // `Calibration::new`, and zero counts per unit would turn every reading into inf or NaN.
+        if let CalibrationSource::Fixed(c) = self.calibration {
+            Calibration::new(c.force_unit.code(), c.torque_unit.code(), c.counts_per_force, c.counts_per_torque)?;
+        }
         Ok(())
     }
 }

@@ -213,3 +213,14 @@ fn rejects_non_positive_range() {
     let s = NetFtSettings { range: Some([1.0, 1.0, 0.0, 1.0, 1.0, 1.0]), ..settings("127.0.0.1:9".parse().unwrap()) };
     assert!(matches!(NetFtSensor::connect(s), Err(NetFtError::Config { name: "range", .. })));
 }
+
+#[test]
+fn rejects_a_fixed_calibration_with_zero_counts() {
+    let cal = Calibration { counts_per_torque: 0, ..Calibration::SI_DEFAULT };
+    let s = NetFtSettings {
+        calibration: CalibrationSource::Fixed(cal),
+        start_timeout: Duration::from_millis(50),
+        ..settings("127.0.0.1:9".parse().unwrap())
+    };
+    assert!(matches!(NetFtSensor::connect(s), Err(NetFtError::Calibration(_))));
+}

@@ -17,6 +17,10 @@ use std::time::{Duration, Instant};
 /// sandboxes treat them as "no timeout". Polling instead costs CPU the PC's streamer needs.)
 const MIN_WAIT: Duration = Duration::from_millis(1);
 
+/// Most cycles whose round trips `record_round_trips` keeps (preallocated: 160 MB, 11 hours of
+/// 4 ms cycles). More would be a failed allocation, not an error.
+pub const MAX_RECORDED_ROUND_TRIPS: u64 = 10_000_000;
+
 /// Settings of the robot emulator.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotEmulatorSettings {
@@ -158,8 +162,9 @@ impl RobotEmulator {
     /// Starts clocking datagrams to `settings.target`, moving `cell`.
     ///
     /// # Errors
-    /// Socket errors; `InvalidInput` for a zero cycle or a correction limit that is not finite
-    /// and > 0 (a NaN limit would never stop the robot).
+    /// Socket errors; `InvalidInput` for a zero cycle, a correction limit that is not finite
+    /// and > 0 (a NaN limit would never stop the robot), or more than
+    /// [`MAX_RECORDED_ROUND_TRIPS`] cycles to record.
     pub fn start<W: Workcell + Send + 'static>(
         settings: RobotEmulatorSettings,
         cell: Arc<Mutex<W>>,
@@ -178,7 +183,15 @@ impl RobotEmulator {
         let socket = UdpSocket::bind(settings.bind)?;
         let local = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));
-        let cap = if settings.record_round_trips { settings.cycles.unwrap_or(0) as usize } else { 0 };
+        let cap = match (settings.record_round_trips, settings.cycles) {
+            (false, _) | (true, None) => 0,
+            (true, Some(n)) if n <= MAX_RECORDED_ROUND_TRIPS => usize::try_from(n).unwrap_or(0),
+            (true, Some(n)) => {
+                return Err(invalid(&format!(
+                    "{n} cycles: at most {MAX_RECORDED_ROUND_TRIPS} round trips can be recorded"
+                )));
+            }
+        };
         let report = Arc::new(Mutex::new(RobotEmulatorReport {
             cycles: 0,
             late: 0,

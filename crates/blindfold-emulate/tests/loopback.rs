@@ -303,13 +303,19 @@ fn sensor_emulator_refuses_records_per_datagram_it_cannot_send_instead_of_clampi
 }
 
 #[test]
-fn robot_emulator_refuses_a_nan_or_zero_limit_and_a_zero_cycle() {
+fn robot_emulator_refuses_a_nan_or_zero_limit_a_zero_cycle_and_too_many_recorded_cycles() {
     let cell = Arc::new(Mutex::new(Recording::default()));
     let target = "127.0.0.1:9".parse().unwrap();
     let bad = [
         RobotEmulatorSettings { max_mm_per_cycle: f64::NAN, ..RobotEmulatorSettings::new(target) },
         RobotEmulatorSettings { max_deg_per_cycle: 0.0, ..RobotEmulatorSettings::new(target) },
         RobotEmulatorSettings { cycle: Duration::ZERO, ..RobotEmulatorSettings::new(target) },
+        // Preallocating u64::MAX round trips used to panic (capacity overflow) or abort.
+        RobotEmulatorSettings {
+            record_round_trips: true,
+            cycles: Some(u64::MAX),
+            ..RobotEmulatorSettings::new(target)
+        },
     ];
     for s in bad {
         let e = RobotEmulator::start(s.clone(), Arc::clone(&cell)).err().unwrap_or_else(|| panic!("accepted {s:?}"));

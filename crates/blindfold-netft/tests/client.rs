@@ -77,16 +77,15 @@ fn gaps_reordering_duplicates_and_wrap_around_are_counted_and_latest_never_goes_
     let seq = [u32::MAX - 2, u32::MAX - 1, u32::MAX, 0, 3, 1, 3, 4];
     let d: Vec<Vec<u8>> = seq.iter().map(|&s| rec(s, s, s.wrapping_add(3) as i32)).collect();
     let (addr, sensor) = scripted_sensor(d, Duration::from_millis(3));
-    let mut ft = NetFtSensor::connect(settings(addr)).unwrap();
+    let ft = NetFtSensor::connect(settings(addr)).unwrap();
     wait_for(|| ft.stats().datagrams == 8);
     let st = ft.stats();
     assert_eq!((st.records, st.lost, st.reordered, st.duplicates), (6, 2, 1, 1), "{st:?}");
     assert_eq!(ft.latest().unwrap().record.rdt_sequence, 4);
-    let w = ft.read_wrench();
-    // The stream ended after the script, so the reading may already be stale; if not, it is the newest.
-    if let Ok(w) = w {
-        assert!((w.fz_n - 7e-6).abs() < 1e-12, "{w:?}");
-    }
+    // The stream ended after the script, so a read may already be stale: check the newest sample
+    // itself (a conditional check on the read passed whatever it held).
+    let w = ft.calibration().to_wrench(&ft.latest().unwrap().record.counts);
+    assert!((w.fz_n - 7e-6).abs() < 1e-12, "{w:?}");
     drop(ft);
     sensor.join().unwrap();
 }

@@ -124,8 +124,10 @@ fn netft_calibration(s: &str) -> anyhow::Result<blindfold_netft::Calibration> {
     let [fu, tu, cpf, cpt] = v[..] else {
         anyhow::bail!("--netft-calibration `{s}`: expected four values FU,TU,CPF,CPT");
     };
-    let code = |x: u32| u8::try_from(x).unwrap_or(0);
-    Ok(blindfold_netft::Calibration::new(code(fu), code(tu), cpf, cpt)?)
+    // A code beyond u8 must be reported as given, not as a made-up code 0.
+    let code =
+        |x: u32| u8::try_from(x).with_context(|| format!("--netft-calibration `{s}`: unit code {x} is not 1..=6"));
+    Ok(blindfold_netft::Calibration::new(code(fu)?, code(tu)?, cpf, cpt)?)
 }
 
 /// Opens the hardware cell: binds the RSI streamer, connects to the Net F/T (calibration, start
@@ -242,5 +244,19 @@ impl Workcell for NetworkCell {
         self.robot.return_to_start()?;
         self.sensor.bias()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn netft_calibration_reports_the_unit_code_as_given() {
+        assert!(netft_calibration("2,3,1000000,1000000").is_ok());
+        let e = netft_calibration("258,3,1,1").unwrap_err().to_string();
+        assert!(e.contains("258"), "{e}");
+        assert!(netft_calibration("2,3,1").is_err());
+        assert!(netft_calibration("2,3,0,1").is_err());
     }
 }

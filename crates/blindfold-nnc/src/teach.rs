@@ -158,13 +158,15 @@ impl<C: Workcell> Teacher<'_, C> {
             let w = self.read(motion, "pushing")?;
             self.scaling.pattern(&w).map_err(|source| TeachError::Pattern { motion, source })?;
             let force = self.scaling.force(&w);
+            // The error zone first: a reading at F_limit is never taught, even if the pushed
+            // component has reached its target (another component may carry the load).
+            if force >= limit {
+                return Err(TeachError::ForceLimit { motion, force, limit });
+            }
             let fraction = sign * w.components()[component] / range;
             best = best.max(fraction);
             if fraction >= target {
                 return Ok(w);
-            }
-            if force >= limit {
-                return Err(TeachError::ForceLimit { motion, force, limit });
             }
         }
         Err(TeachError::TargetNotReached {

@@ -157,3 +157,40 @@ fn the_step_budget_ends_a_run_that_never_gets_there_as_a_failure() {
     assert!(matches!(run.outcome, Outcome::StepBudgetExhausted { budget: 300 }));
     assert_eq!(run.total_motions, 300);
 }
+
+/// A cell for teaching: every trial starts fine, the sensor plays a script.
+struct TeachCell(SplitCell<RecordingRobot, ScriptedSensor>);
+
+impl blindfold_core::Robot for TeachCell {
+    fn move_relative(&mut self, inc: &blindfold_core::PoseIncrement) -> Result<(), CellError> {
+        self.0.move_relative(inc)
+    }
+}
+
+impl ForceSensor for TeachCell {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        self.0.read_wrench()
+    }
+}
+
+impl blindfold_core::Workcell for TeachCell {
+    fn begin_trial(&mut self, _: &blindfold_core::TrialSetup) -> Result<(), CellError> {
+        Ok(())
+    }
+}
+
+#[test]
+fn teaching_never_keeps_a_reading_in_the_error_zone_even_at_the_target() {
+    let cfg = NncConfig::default();
+    let scaling = blindfold_nnc::Scaling::new(cfg.sensor());
+    let depth = cfg.teach().insert_depth_steps;
+    // X+ is taught first: descend into the hole in free space, then push X-. The first push
+    // reading has fx at 0.3 of the range (the target is far lower) but my at 0.9 of its range:
+    // F = 0.95 R_f, above F_limit = 0.8 R_f.
+    let mut script = vec![Wrench::ZERO; depth];
+    script.push(scaling.sensor_wrench(&[0.65, 0.5, 0.5, 0.5, 0.95, 0.5]));
+    let mut cell = TeachCell(SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(script) });
+    let e = blindfold_nnc::teach_pkb(&mut cell, &cfg, 1, "scripted").unwrap_err();
+    assert!(matches!(e, blindfold_nnc::TeachError::ForceLimit { motion: PrimitiveMotion::XPlus, .. }), "{e}");
+    assert_eq!(cell.0.robot.moves.len(), depth + 1, "stopped at the first push in the error zone");
+}

@@ -216,7 +216,23 @@ impl Controller {
         };
         let mut bias = Wrench::ZERO;
         if self.cfg.sensor().tare() {
-            match cell.read_wrench() {
+            let raw = cell.read_wrench();
+            // The reading the bias is taken from must be out of the error zone itself: taring
+            // away a load at F_limit would let the controller push on with the sensor at its limit.
+            let tare_force = match &raw {
+                Ok(w) => Some(self.scaling.force(&self.scaling.at_tcp(w))),
+                Err(CellError::Saturated { value, range, .. }) => {
+                    Some(value.abs() / range * self.scaling.force_range_n())
+                }
+                Err(_) => None,
+            };
+            if let Some(force) = tare_force.filter(|&f| selection::is_error(&sel, f)) {
+                run.peak_force_n = force;
+                run.trace.push(error_step(0, Wrench::ZERO, force));
+                run.outcome = Outcome::ErrorZone { force, limit: sel.force_limit_n };
+                return Ok(run);
+            }
+            match raw {
                 Ok(w) => bias = w,
                 Err(e) => {
                     run.outcome = Outcome::CellFault(format!("tare: {e}"));

@@ -194,3 +194,17 @@ fn teaching_never_keeps_a_reading_in_the_error_zone_even_at_the_target() {
     assert!(matches!(e, blindfold_nnc::TeachError::ForceLimit { motion: PrimitiveMotion::XPlus, .. }), "{e}");
     assert_eq!(cell.0.robot.moves.len(), depth + 1, "stopped at the first push in the error zone");
 }
+
+#[test]
+fn with_tare_on_a_first_reading_in_the_error_zone_is_not_tared_away() {
+    let cfg = NncConfig::from_toml_str("[sensor]\ntare = true\n").unwrap();
+    let limit = cfg.selection().force_limit_n;
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    // The load never changes: tared, every later reading would look like free space.
+    let w = Wrench::new([0.0, 0.0, limit * 1.05], [0.0; 3]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![w]) };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(matches!(run.outcome, Outcome::ErrorZone { force, .. } if force >= limit), "{:?}", run.outcome);
+    assert!(cell.robot.moves.is_empty(), "no motion in the error zone");
+    assert!(kb.learned().is_empty());
+}

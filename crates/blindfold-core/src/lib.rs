@@ -17,6 +17,29 @@
 //! in that frame; rotations are small rotation vectors about the tool centre point (the peg tip).
 //! Wrenches are the support wrench the wrist sensor measures, with axes parallel to the world frame
 //! and moments taken about the sensor origin.
+//!
+//! # Example
+//! A controller-side loop sees only the traits; a safety limit wraps any cell without it knowing:
+//! ```
+//! use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
+//! use blindfold_core::safety::ForceLimit;
+//! use blindfold_core::{CellError, ForceSensor, PrimitiveMotion, Robot, SplitCell, StepSizes, Wrench};
+//!
+//! // A peg pressed onto the block reads fz > 0: the relieving motion is Z+.
+//! let pressed = Wrench::new([0.0, 0.0, 12.0], [0.0; 3]);
+//! let crushed = Wrench::new([0.0, 0.0, 90.0], [0.0; 3]);
+//! let cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![pressed, crushed]) };
+//! let mut cell = ForceLimit::new(cell, 60.0)?;
+//! let steps = StepSizes::new(0.5e-3, 0.5f64.to_radians())?;
+//!
+//! assert_eq!(cell.read_wrench()?.fz_n, 12.0);
+//! cell.move_relative(&PrimitiveMotion::ZPlus.increment(&steps))?;
+//! assert!(matches!(cell.read_wrench(), Err(CellError::ForceLimitExceeded { .. })));
+//! // The limit latches: no further motion reaches the robot until the next trial.
+//! assert!(cell.move_relative(&PrimitiveMotion::ZMinus.increment(&steps)).is_err());
+//! assert_eq!(cell.inner().robot.moves.len(), 1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 #![deny(missing_docs)]
 
 pub mod cell;

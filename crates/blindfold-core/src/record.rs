@@ -45,6 +45,19 @@ pub struct TraceStep {
     pub category: Option<usize>,
     /// Controller time spent on this step (predict, select, learn), s.
     pub processing_time_s: f64,
+    /// Fraction of the primitive step the motion was made at (1 = the full 0.5 mm / 0.5°).
+    #[serde(default = "one")]
+    pub step_fraction: f64,
+    /// Rank of the motion in the network's ranking (0 = its first choice; higher = explored).
+    #[serde(default)]
+    pub rank: usize,
+    /// A lift of the loop's recovery (limit cycle or error zone), not a policy decision.
+    #[serde(default)]
+    pub recovery: bool,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// How an insertion ended.
@@ -68,6 +81,15 @@ pub enum Outcome {
     },
     /// The cell reported an error (sensor fault, saturation, link loss, safety limit).
     CellFault(String),
+    /// The arm kept coming back to the same commanded pose (a limit cycle such as X+/X- or
+    /// Z+/Z-) and the recoveries allowed did not break it: stopped early rather than running out
+    /// the step budget.
+    LimitCycle {
+        /// Visits of the pose that ended it.
+        visits: usize,
+        /// Recoveries tried before.
+        recoveries: usize,
+    },
 }
 
 /// One insertion of a campaign (a row of Table 1 plus its trace).

@@ -92,26 +92,58 @@ impl Protocol {
         }
     }
 
-    /// `n` seeded random insertions (see the module docs).
+    /// `n` seeded random insertions (see the module docs) with offsets up to 2.5 mm and no
+    /// orientation error.
     pub fn random(n: usize, seed: u64) -> Self {
+        Self::random_with(n, seed, &RandomSpec::default())
+    }
+
+    /// `n` seeded random insertions drawn from `spec`. With `max_rz_deg = 0` the draws (and so the
+    /// trials) are those of [`Protocol::random`]; the orientation error is drawn after them, for
+    /// the square and radiused-square pegs only (a circular peg has no Rz error to correct).
+    pub fn random_with(n: usize, seed: u64, spec: &RandomSpec) -> Self {
         let mut rng = SplitMix64::new(seed);
+        let mut rz_rng = SplitMix64::new(seed ^ 0x5EED_0F_52);
         let insertions = (1..=n)
             .map(|index| {
                 let geometry = Geometry::ALL[(rng.next_u64() % Geometry::ALL.len() as u64) as usize];
-                let r = 2.5 * rng.next_f64().sqrt();
+                let r = spec.max_offset_mm * rng.next_f64().sqrt();
                 let a = std::f64::consts::TAU * rng.next_f64();
                 let round = |v: f64| (v * 100.0).round() / 100.0;
+                let u = rz_rng.next_f64();
+                let offset_deg = if spec.max_rz_deg > 0.0 && geometry != Geometry::Circular {
+                    round(spec.max_rz_deg * (2.0 * u - 1.0))
+                } else {
+                    0.0
+                };
                 PlannedInsertion {
                     index,
                     geometry,
                     offset_mm: [round(r * a.cos()), round(r * a.sin())],
-                    offset_deg: 0.0,
+                    offset_deg,
                     learning: true,
                     start: if index == 1 { KnowledgeStart::Pkb } else { KnowledgeStart::Continue },
                 }
             })
             .collect();
         Protocol { name: "random".into(), insertions }
+    }
+}
+
+/// The task distribution of [`Protocol::random_with`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RandomSpec {
+    /// Offsets uniform in the disc of this radius, mm (default 2.5: the paper's largest offset
+    /// per axis).
+    pub max_offset_mm: f64,
+    /// Orientation errors uniform in `[-D, D]` degrees for the square and radiused-square pegs
+    /// (default 0).
+    pub max_rz_deg: f64,
+}
+
+impl Default for RandomSpec {
+    fn default() -> Self {
+        RandomSpec { max_offset_mm: 2.5, max_rz_deg: 0.0 }
     }
 }
 
@@ -186,7 +218,8 @@ pub fn run_campaign<C: Workcell>(
             trial_seed(options.seed, plan.index),
         );
         cell.begin_trial(&setup).map_err(|source| CampaignError::Setup { index: plan.index, source })?;
-        let meta = InsertionMeta { index: plan.index, geometry: plan.geometry, learning: plan.learning };
+        let meta =
+            InsertionMeta { index: plan.index, geometry: plan.geometry, learning: plan.learning, seed: setup.seed };
         let run = controller.insert(cell, &mut kb, &meta)?;
         all_learned.extend(run.learned.iter().cloned());
         let record = run.into_record(plan.offset_mm, plan.offset_deg, cell.ground_truth());

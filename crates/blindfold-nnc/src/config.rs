@@ -115,6 +115,57 @@ pub struct RawInsertion {
     pub end_condition_z_steps: Option<usize>,
     /// Motions allowed before the insertion is declared failed.
     pub step_budget: Option<usize>,
+    /// Visits of one commanded pose that make a limit cycle (0: no detection).
+    pub limit_cycle_visits: Option<usize>,
+    /// Lift-and-retry recoveries from a limit cycle or the error zone before giving up.
+    pub recovery_attempts: Option<usize>,
+    /// Z+ steps of one recovery lift.
+    pub recovery_lift_steps: Option<usize>,
+}
+
+/// Raw `[policy]` table.
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPolicy {
+    /// `exploring` (the default controller) or `paper` (the paper's NNC).
+    pub kind: Option<PolicyKind>,
+    /// Halve a lateral or angular step that reverses the previous one on its axis.
+    pub refine_steps: Option<bool>,
+    /// Smallest refined step, as a fraction of the primitive step.
+    pub min_step_fraction: Option<f64>,
+    /// Consecutive Z- steps after which refined steps return to full size.
+    pub refine_reset_z_steps: Option<usize>,
+    /// Never command a motion that returns to a pose already visited in this insertion.
+    pub avoid_revisits: Option<bool>,
+    /// Skip learned categories whose recalls misled more often than they helped.
+    pub prune_misleading: Option<bool>,
+    /// Misleading recalls before a learned category can be pruned.
+    pub prune_min_failures: Option<u32>,
+    /// `eq1` (every pair eq. 1 accepts) or `corrections` (only pairs whose motion was not the
+    /// network's first choice).
+    pub learn: Option<LearnRule>,
+}
+
+/// Which decision policy the controller runs (see [`crate::policy`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PolicyKind {
+    /// The paper's NNC: the network's first choice, learning by eq. (1) (`configs/paper.toml`).
+    Paper,
+    /// The default controller: the network's ranking, explored where a motion would revisit a
+    /// pose, refined steps after a reversal, misleading learned categories pruned.
+    Exploring,
+}
+
+/// Which executed pairs the exploring policy offers to the selection module.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LearnRule {
+    /// Every pair eq. (1) accepts (the paper's rule).
+    Eq1,
+    /// Only pairs eq. (1) accepts whose motion was not the network's first choice: knowledge the
+    /// network did not already have.
+    Corrections,
 }
 
 /// Raw `[teach]` table.
@@ -153,6 +204,9 @@ pub struct RawConfig {
     /// `[teach]`.
     #[serde(default)]
     pub teach: RawTeach,
+    /// `[policy]`.
+    #[serde(default)]
+    pub policy: RawPolicy,
 }
 
 /// Validated sensor scaling.
@@ -221,6 +275,33 @@ pub struct InsertionConfig {
     pub step_budget: usize,
     /// Settle delay after every motion.
     pub settle_delay: std::time::Duration,
+    /// A commanded pose visited this many times is a limit cycle (0: not detected).
+    pub limit_cycle_visits: usize,
+    /// Lift-and-retry recoveries (limit cycle, error zone) before the insertion stops.
+    pub recovery_attempts: usize,
+    /// Z+ primitive steps of one recovery lift.
+    pub recovery_lift_steps: usize,
+}
+
+/// Validated decision-policy settings (see [`crate::policy`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PolicyConfig {
+    /// The policy.
+    pub kind: PolicyKind,
+    /// Halve a step that reverses the previous one on its axis.
+    pub refine_steps: bool,
+    /// Smallest refined step, fraction of the primitive step, in (0, 1].
+    pub min_step_fraction: f64,
+    /// Consecutive Z- steps that restore full steps.
+    pub refine_reset_z_steps: usize,
+    /// Never command a motion back to a pose visited in this insertion.
+    pub avoid_revisits: bool,
+    /// Skip misleading learned categories.
+    pub prune_misleading: bool,
+    /// Misleading recalls before a learned category can be pruned.
+    pub prune_min_failures: u32,
+    /// Which pairs are offered to the selection module.
+    pub learn: LearnRule,
 }
 
 /// Validated teaching procedure settings (section 5.1).
@@ -245,6 +326,7 @@ pub struct NncConfig {
     steps: StepSizes,
     insertion: InsertionConfig,
     teach: TeachConfig,
+    policy: PolicyConfig,
 }
 
 impl Default for NncConfig {
@@ -311,7 +393,7 @@ impl NncConfig {
         let n = &raw.network;
         let unit = |key, v: f64| check(key, v, (0.0..=1.0).contains(&v), "must be in [0, 1]");
         let network = NetworkConfig {
-            rho_a_bar: unit("network.rho_a_bar", n.rho_a_bar.unwrap_or(paper::RHO_A_BAR))?,
+            rho_a_bar: unit("network.rho_a_bar", n.rho_a_bar.unwrap_or(DEFAULT_RHO_A_BAR))?,
             rho_map: unit("network.rho_map", n.rho_map.unwrap_or(paper::RHO_MAP))?,
             rho_b: unit("network.rho_b", n.rho_b.unwrap_or(paper::RHO_B))?,
             beta: {
@@ -371,10 +453,66 @@ impl NncConfig {
                 reason: "must be at least insertion.end_condition_z_steps",
             });
         }
+        let visits = i.limit_cycle_visits.unwrap_or(DEFAULT_LIMIT_CYCLE_VISITS);
+        if visits == 1 {
+            return Err(ConfigError::Invalid {
+                key: "insertion.limit_cycle_visits",
+                value: visits.to_string(),
+                reason: "must be 0 (off) or at least 2: every pose is visited once",
+            });
+        }
+        let recovery_attempts = i.recovery_attempts.unwrap_or(DEFAULT_RECOVERY_ATTEMPTS);
+        if recovery_attempts > 100 {
+            return Err(ConfigError::Invalid {
+                key: "insertion.recovery_attempts",
+                value: recovery_attempts.to_string(),
+                reason: "must be at most 100",
+            });
+        }
+        let lift = check_count("insertion.recovery_lift_steps", i.recovery_lift_steps.unwrap_or(6), "must be > 0")?;
+        if lift > 200 {
+            return Err(ConfigError::Invalid {
+                key: "insertion.recovery_lift_steps",
+                value: lift.to_string(),
+                reason: "must be at most 200",
+            });
+        }
         let insertion = InsertionConfig {
             end_condition_z_steps: end,
             step_budget: budget,
             settle_delay: std::time::Duration::from_secs_f64(settle),
+            limit_cycle_visits: visits,
+            recovery_attempts,
+            recovery_lift_steps: lift,
+        };
+
+        let p = &raw.policy;
+        let min_frac = p.min_step_fraction.unwrap_or(0.125);
+        let min_step_fraction =
+            check("policy.min_step_fraction", min_frac, min_frac >= 0.01 && min_frac <= 1.0, "must be in [0.01, 1]")?;
+        let policy = PolicyConfig {
+            kind: p.kind.unwrap_or(PolicyKind::Exploring),
+            refine_steps: p.refine_steps.unwrap_or(true),
+            min_step_fraction,
+            refine_reset_z_steps: check_count(
+                "policy.refine_reset_z_steps",
+                p.refine_reset_z_steps.unwrap_or(3),
+                "must be > 0",
+            )?,
+            avoid_revisits: p.avoid_revisits.unwrap_or(true),
+            prune_misleading: p.prune_misleading.unwrap_or(true),
+            prune_min_failures: {
+                let f = p.prune_min_failures.unwrap_or(2);
+                if f == 0 {
+                    return Err(ConfigError::Invalid {
+                        key: "policy.prune_min_failures",
+                        value: f.to_string(),
+                        reason: "must be > 0",
+                    });
+                }
+                f
+            },
+            learn: p.learn.unwrap_or(LearnRule::Corrections),
         };
 
         let t = &raw.teach;
@@ -397,7 +535,7 @@ impl NncConfig {
             )?,
             beside_hole_m: beside * 1e-3,
         };
-        Ok(NncConfig { sensor, network, selection, steps, insertion, teach })
+        Ok(NncConfig { sensor, network, selection, steps, insertion, teach, policy })
     }
 
     /// Sensor scaling.
@@ -424,6 +562,16 @@ impl NncConfig {
     pub fn teach(&self) -> &TeachConfig {
         &self.teach
     }
+    /// Decision-policy settings.
+    pub fn policy(&self) -> &PolicyConfig {
+        &self.policy
+    }
+
+    /// The paper's controller (`configs/paper.toml`, embedded): the NNC of sections 5-7 with the
+    /// paper's parameters, no exploration, no step refinement, no limit-cycle detection.
+    pub fn paper() -> Self {
+        Self::from_toml_str(PAPER_TOML).expect("configs/paper.toml is valid")
+    }
 
     /// A copy with learning-loop settings replaced (used by tests and the CLI).
     pub fn with_insertion(mut self, insertion: InsertionConfig) -> Self {
@@ -431,6 +579,17 @@ impl NncConfig {
         self
     }
 }
+
+/// `configs/paper.toml`: the paper's profile.
+pub const PAPER_TOML: &str = include_str!("../../../configs/paper.toml");
+/// Default baseline ARTa vigilance: 0.999 keeps every learned pair a category of its own (the
+/// paper's 0.2 lets learned chamfer grazes grow the PKB's boxes toward zero load; see
+/// docs/EXPERIMENTS.md).
+pub const DEFAULT_RHO_A_BAR: f64 = 0.999;
+/// Default visits of one commanded pose that make a limit cycle.
+pub const DEFAULT_LIMIT_CYCLE_VISITS: usize = 3;
+/// Default lift-and-retry recoveries.
+pub const DEFAULT_RECOVERY_ATTEMPTS: usize = 2;
 
 /// Default free-space threshold on F, N-equivalent (see `configs/default.toml`).
 pub const DEFAULT_FREE_SPACE_N: f64 = 3.3;
@@ -452,8 +611,11 @@ mod tests {
     }
 
     #[test]
-    fn defaults_are_the_papers() {
-        let c = NncConfig::default();
+    fn the_paper_profile_has_the_papers_values() {
+        let c = NncConfig::paper();
+        assert_eq!(c.policy().kind, PolicyKind::Paper);
+        assert_eq!(c.insertion().limit_cycle_visits, 0);
+        assert_eq!(c.insertion().recovery_attempts, 0);
         assert_eq!(c.network().rho_a_bar, 0.2);
         assert_eq!(c.network().rho_map, 0.7);
         assert_eq!(c.network().rho_b, 0.9);

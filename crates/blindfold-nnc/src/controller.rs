@@ -29,9 +29,11 @@
 use crate::config::NncConfig;
 use crate::knowledge::{Knowledge, KnowledgeError};
 use crate::pattern::{PatternError, Scaling};
-use crate::selection::{self, Verdict};
-use blindfold_core::record::{InsertionRecord, Outcome, PatternRecord, Provenance, TraceStep, Zone};
-use blindfold_core::{CellError, ForceSensor, Geometry, GroundTruth, PrimitiveMotion, Robot, Wrench};
+use crate::policy::{self, Observation, Policy, PolicyError, StepContext, Transition};
+use crate::selection;
+use blindfold_core::record::{InsertionRecord, Outcome, PatternRecord, TraceStep, Zone};
+use blindfold_core::{CellError, ForceSensor, Geometry, GroundTruth, PoseIncrement, PrimitiveMotion, Robot, Wrench};
+use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 /// Errors that abort an insertion without a record (the cell's own errors end the run with an
@@ -42,6 +44,9 @@ pub enum ControllerError {
     /// The network failed (e.g. an untrained network).
     #[error(transparent)]
     Knowledge(#[from] KnowledgeError),
+    /// The policy failed.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
 }
 
 /// What the operator tells the controller about an insertion: labels for the record and the
@@ -54,6 +59,8 @@ pub struct InsertionMeta {
     pub geometry: Geometry,
     /// On-line learning enabled.
     pub learning: bool,
+    /// Seed for anything random a policy does (the trial's seed in a campaign).
+    pub seed: u64,
 }
 
 /// The controller's account of one insertion.
@@ -131,7 +138,7 @@ pub struct Decision {
 /// let mut knowledge = Knowledge::from_pkb(&Pkb::shipped()?, config.network())?;
 /// // A cell that never touches anything: the PKB says Z- in free space, 50 times.
 /// let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![]) };
-/// let meta = InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true };
+/// let meta = InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 };
 /// let run = Controller::new(config).insert(&mut cell, &mut knowledge, &meta)?;
 /// assert!(run.success());
 /// assert_eq!(run.total_motions, 50);
@@ -145,7 +152,7 @@ pub struct Controller {
 }
 
 enum Read {
-    Ok { wrench: Wrench, force: f64, pattern: [f64; 6] },
+    Ok(Observation),
     Saturated { force: f64 },
     Fault(String),
 }
@@ -178,7 +185,7 @@ impl Controller {
                 let wrench = self.scaling.at_tcp(&(raw - *bias));
                 let force = self.scaling.force(&wrench);
                 match self.scaling.pattern(&wrench) {
-                    Ok(pattern) => Read::Ok { wrench, force, pattern },
+                    Ok(pattern) => Read::Ok(Observation { wrench, force_n: force, pattern }),
                     Err(PatternError::OutOfRange { .. }) => Read::Saturated { force },
                     Err(e) => Read::Fault(e.to_string()),
                 }
@@ -192,7 +199,8 @@ impl Controller {
         }
     }
 
-    /// Runs one insertion on `cell`, learning into `knowledge` when `meta.learning` is on.
+    /// Runs one insertion on `cell`, learning into `knowledge` when `meta.learning` is on, with
+    /// the policy the configuration names (`policy.kind`, [`crate::policy::for_config`]).
     ///
     /// The cell is assumed to be at the approach pose, in free space. Cell errors end the run
     /// with an [`Outcome`] (the record is still returned); only a network failure is an `Err`.
@@ -200,6 +208,19 @@ impl Controller {
         &self,
         cell: &mut C,
         knowledge: &mut Knowledge,
+        meta: &InsertionMeta,
+    ) -> Result<InsertionRun, ControllerError> {
+        let mut policy = policy::for_config(&self.cfg, knowledge);
+        self.insert_with(cell, policy.as_mut(), meta)
+    }
+
+    /// The insertion loop with any [`Policy`]. One step, top to bottom (Fig. 8):
+    /// read; error zone (stop, or lift and retry); limit cycle (lift and retry, or stop);
+    /// decide; move; read; select and learn; record.
+    pub fn insert_with<C: Robot + ForceSensor>(
+        &self,
+        cell: &mut C,
+        policy: &mut dyn Policy,
         meta: &InsertionMeta,
     ) -> Result<InsertionRun, ControllerError> {
         let sel = *self.cfg.selection();
@@ -214,35 +235,14 @@ impl Controller {
             peak_force_n: 0.0,
             trace: Vec::new(),
         };
-        let mut bias = Wrench::ZERO;
-        if self.cfg.sensor().tare() {
-            let raw = cell.read_wrench();
-            // The reading the bias is taken from must be out of the error zone itself: taring
-            // away a load at F_limit would let the controller push on with the sensor at its limit.
-            let tare_force = match &raw {
-                Ok(w) => Some(self.scaling.force(&self.scaling.at_tcp(w))),
-                Err(CellError::Saturated { value, range, .. }) => {
-                    Some(value.abs() / range * self.scaling.force_range_n())
-                }
-                Err(_) => None,
-            };
-            if let Some(force) = tare_force.filter(|&f| selection::is_error(&sel, f)) {
-                run.peak_force_n = force;
-                run.trace.push(error_step(0, Wrench::ZERO, force));
-                run.outcome = Outcome::ErrorZone { force, limit: sel.force_limit_n };
-                return Ok(run);
-            }
-            match raw {
-                Ok(w) => bias = w,
-                Err(e) => {
-                    run.outcome = Outcome::CellFault(format!("tare: {e}"));
-                    return Ok(run);
-                }
-            }
-        }
-        let (mut wrench, mut force, mut pattern) = match self.read(cell, &bias) {
-            Read::Ok { wrench, force, pattern } => (wrench, force, pattern),
-            Read::Saturated { force, .. } => {
+        policy.begin(meta);
+        let bias = match self.tare(cell, &mut run) {
+            Some(b) => b,
+            None => return Ok(run),
+        };
+        let mut now = match self.read(cell, &bias) {
+            Read::Ok(obs) => obs,
+            Read::Saturated { force } => {
                 run.peak_force_n = force;
                 run.trace.push(error_step(0, Wrench::ZERO, force));
                 run.outcome = Outcome::ErrorZone { force, limit: sel.force_limit_n };
@@ -253,12 +253,14 @@ impl Controller {
                 return Ok(run);
             }
         };
-        run.peak_force_n = force;
-        let mut net_descent: i64 = 0;
+        run.peak_force_n = now.force_n;
+        let mut ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+        let mut visits: HashMap<[i64; 6], usize> = HashMap::new();
+        let mut recoveries = 0;
         let target = ins.end_condition_z_steps as i64;
         loop {
-            let step = run.trace.len();
-            if net_descent >= target {
+            ctx.step = run.trace.len();
+            if ctx.net_descent >= target {
                 run.outcome = Outcome::Inserted;
                 break;
             }
@@ -266,70 +268,107 @@ impl Controller {
                 run.outcome = Outcome::StepBudgetExhausted { budget: ins.step_budget };
                 break;
             }
-            if selection::is_error(&sel, force) {
-                run.trace.push(error_step(step, wrench, force));
-                run.outcome = Outcome::ErrorZone { force, limit: sel.force_limit_n };
+            if selection::is_error(&sel, now.force_n) {
+                // A reading after a motion is already in the trace as that step's error zone.
+                if run.trace.last().is_none_or(|s| s.zone != Zone::Error) {
+                    run.trace.push(error_step(ctx.step, now.wrench, now.force_n));
+                }
+                if recoveries < ins.recovery_attempts {
+                    recoveries += 1;
+                    match self.lift(cell, &bias, &mut run, &mut ctx, policy) {
+                        Ok(obs) => {
+                            now = obs;
+                            visits.clear();
+                            continue;
+                        }
+                        Err(outcome) => {
+                            run.outcome = outcome;
+                            break;
+                        }
+                    }
+                }
+                run.outcome = Outcome::ErrorZone { force: now.force_n, limit: sel.force_limit_n };
                 break;
             }
-            let t0 = Instant::now();
-            let decision = self.decide(knowledge, &pattern)?;
-            let mut elapsed = t0.elapsed();
-            let motion = decision.motion;
+            if ins.limit_cycle_visits > 0 {
+                let v = visits.entry(pose_key(&ctx.commanded)).or_insert(0);
+                *v += 1;
+                if *v >= ins.limit_cycle_visits {
+                    let v = *v;
+                    if recoveries < ins.recovery_attempts {
+                        recoveries += 1;
+                        match self.lift(cell, &bias, &mut run, &mut ctx, policy) {
+                            Ok(obs) => {
+                                now = obs;
+                                visits.clear();
+                                continue;
+                            }
+                            Err(outcome) => {
+                                run.outcome = outcome;
+                                break;
+                            }
+                        }
+                    }
+                    run.outcome = Outcome::LimitCycle { visits: v, recoveries };
+                    break;
+                }
+            }
 
-            if let Err(e) = cell.move_relative(&motion.increment(self.cfg.steps())) {
+            let t0 = Instant::now();
+            let action = policy.decide(&now, &ctx)?;
+            let mut elapsed = t0.elapsed();
+            let motion = action.motion;
+            let increment = action.increment(self.cfg.steps());
+            if let Err(e) = cell.move_relative(&increment) {
                 run.processing_time += elapsed;
                 run.outcome = Outcome::CellFault(format!("move {motion}: {e}"));
                 break;
             }
-            run.total_motions += 1;
-            if motion.is_alignment() {
-                run.alignment_motions += 1;
-            }
-            match motion {
-                PrimitiveMotion::ZMinus => net_descent += 1,
-                PrimitiveMotion::ZPlus => net_descent -= 1,
-                _ => {}
-            }
+            self.count_motion(&mut run, &mut ctx, motion, &increment);
             if !ins.settle_delay.is_zero() {
                 std::thread::sleep(ins.settle_delay);
             }
             let mut trace_step = TraceStep {
-                step,
-                wrench_before: wrench,
-                force_before: force,
+                step: ctx.step,
+                wrench_before: now.wrench,
+                force_before: now.force_n,
                 motion: Some(motion),
                 wrench_after: None,
                 force_after: None,
                 zone: Zone::Recall,
                 learned: false,
-                category: Some(decision.category),
+                category: action.category,
                 processing_time_s: 0.0,
+                step_fraction: action.step_fraction,
+                rank: action.rank,
+                recovery: false,
             };
+            // The context the decision was made in (before this motion's increment).
+            let decided_in = StepContext { commanded: sub(&ctx.commanded, &increment), ..ctx };
             match self.read(cell, &bias) {
-                Read::Ok { wrench: w_after, force: f_after, pattern: p_after } => {
-                    run.peak_force_n = run.peak_force_n.max(f_after);
+                Read::Ok(after) => {
+                    run.peak_force_n = run.peak_force_n.max(after.force_n);
                     let t1 = Instant::now();
-                    let verdict = selection::classify(&sel, force, f_after, motion, meta.learning);
-                    if verdict == Verdict::Learn {
-                        let provenance = Provenance::Learned { insertion: meta.index, geometry: meta.geometry, step };
-                        let trained = knowledge.learn(pattern, motion, provenance.clone())?;
-                        if trained.category.is_some() {
-                            trace_step.learned = true;
-                            run.learned.push(PatternRecord { pattern, motion, provenance });
-                        }
-                    }
+                    let learned = policy.learn(&Transition {
+                        before: &now,
+                        action: &action,
+                        after: &after,
+                        context: &decided_in,
+                    })?;
                     elapsed += t1.elapsed();
-                    trace_step.zone = verdict.zone();
-                    trace_step.wrench_after = Some(w_after);
-                    trace_step.force_after = Some(f_after);
+                    if let Some(pair) = learned.pair {
+                        trace_step.learned = true;
+                        run.learned.push(pair);
+                    }
+                    trace_step.zone = learned.verdict.zone();
+                    trace_step.wrench_after = Some(after.wrench);
+                    trace_step.force_after = Some(after.force_n);
                     trace_step.processing_time_s = elapsed.as_secs_f64();
                     run.processing_time += elapsed;
                     run.trace.push(trace_step);
-                    if verdict == Verdict::ErrorZone {
-                        run.outcome = Outcome::ErrorZone { force: f_after, limit: sel.force_limit_n };
-                        break;
-                    }
-                    (wrench, force, pattern) = (w_after, f_after, p_after);
+                    now = after;
+                    // An error-zone reading is handled at the top of the next step (stop, or
+                    // lift and retry).
                 }
                 Read::Saturated { force: f_after } => {
                     run.peak_force_n = run.peak_force_n.max(f_after);
@@ -352,6 +391,119 @@ impl Controller {
         }
         Ok(run)
     }
+
+    /// The tare of `sensor.tare`: the bias to subtract, or `None` when the run already ended
+    /// (a first reading in the error zone, a fault).
+    fn tare<C: ForceSensor>(&self, cell: &mut C, run: &mut InsertionRun) -> Option<Wrench> {
+        if !self.cfg.sensor().tare() {
+            return Some(Wrench::ZERO);
+        }
+        let sel = self.cfg.selection();
+        let raw = cell.read_wrench();
+        // The reading the bias is taken from must be out of the error zone itself: taring away a
+        // load at F_limit would let the controller push on with the sensor at its limit.
+        let tare_force = match &raw {
+            Ok(w) => Some(self.scaling.force(&self.scaling.at_tcp(w))),
+            Err(CellError::Saturated { value, range, .. }) => Some(value.abs() / range * self.scaling.force_range_n()),
+            Err(_) => None,
+        };
+        if let Some(force) = tare_force.filter(|&f| selection::is_error(sel, f)) {
+            run.peak_force_n = force;
+            run.trace.push(error_step(0, Wrench::ZERO, force));
+            run.outcome = Outcome::ErrorZone { force, limit: sel.force_limit_n };
+            return None;
+        }
+        match raw {
+            Ok(w) => Some(w),
+            Err(e) => {
+                run.outcome = Outcome::CellFault(format!("tare: {e}"));
+                None
+            }
+        }
+    }
+
+    fn count_motion(
+        &self,
+        run: &mut InsertionRun,
+        ctx: &mut StepContext,
+        motion: PrimitiveMotion,
+        inc: &PoseIncrement,
+    ) {
+        run.total_motions += 1;
+        if motion.is_alignment() {
+            run.alignment_motions += 1;
+        }
+        match motion {
+            PrimitiveMotion::ZMinus => ctx.net_descent += 1,
+            PrimitiveMotion::ZPlus => ctx.net_descent -= 1,
+            _ => {}
+        }
+        for (c, d) in ctx.commanded.iter_mut().zip(inc.components()) {
+            *c += d;
+        }
+    }
+
+    /// Recovery: lift with Z+ primitive steps (`insertion.recovery_lift_steps`, fewer when the
+    /// budget ends first), each recorded as a recovery step, then hand back the reading. The
+    /// lift is the paper's "repositioning" done by the controller itself; a reading still in the
+    /// error zone after the lift, a fault or the budget end the run.
+    fn lift<C: Robot + ForceSensor>(
+        &self,
+        cell: &mut C,
+        bias: &Wrench,
+        run: &mut InsertionRun,
+        ctx: &mut StepContext,
+        policy: &mut dyn Policy,
+    ) -> Result<Observation, Outcome> {
+        let sel = self.cfg.selection();
+        let ins = self.cfg.insertion();
+        let inc = PrimitiveMotion::ZPlus.increment(self.cfg.steps());
+        let mut last = None;
+        for _ in 0..ins.recovery_lift_steps {
+            if run.total_motions >= ins.step_budget {
+                return Err(Outcome::StepBudgetExhausted { budget: ins.step_budget });
+            }
+            cell.move_relative(&inc).map_err(|e| Outcome::CellFault(format!("recovery lift: {e}")))?;
+            self.count_motion(run, ctx, PrimitiveMotion::ZPlus, &inc);
+            let obs = match self.read(cell, bias) {
+                Read::Ok(obs) => obs,
+                Read::Saturated { force } => return Err(Outcome::ErrorZone { force, limit: sel.force_limit_n }),
+                Read::Fault(e) => return Err(Outcome::CellFault(e)),
+            };
+            run.peak_force_n = run.peak_force_n.max(obs.force_n);
+            run.trace.push(TraceStep {
+                step: run.trace.len(),
+                wrench_before: last.map_or(obs.wrench, |o: Observation| o.wrench),
+                force_before: last.map_or(obs.force_n, |o: Observation| o.force_n),
+                motion: Some(PrimitiveMotion::ZPlus),
+                wrench_after: Some(obs.wrench),
+                force_after: Some(obs.force_n),
+                zone: Zone::Recall,
+                learned: false,
+                category: None,
+                processing_time_s: 0.0,
+                step_fraction: 1.0,
+                rank: 0,
+                recovery: true,
+            });
+            last = Some(obs);
+        }
+        let obs = last.expect("recovery_lift_steps > 0");
+        if selection::is_error(sel, obs.force_n) {
+            return Err(Outcome::ErrorZone { force: obs.force_n, limit: sel.force_limit_n });
+        }
+        policy.recovered();
+        Ok(obs)
+    }
+}
+
+fn pose_key(p: &[f64; 6]) -> [i64; 6] {
+    p.map(|v| (v * 1e6).round() as i64)
+}
+
+fn sub(p: &[f64; 6], inc: &PoseIncrement) -> [f64; 6] {
+    let c = inc.components();
+    std::array::from_fn(|i| p[i] - c[i])
 }
 
 fn error_step(step: usize, wrench: Wrench, force: f64) -> TraceStep {
@@ -366,5 +518,8 @@ fn error_step(step: usize, wrench: Wrench, force: f64) -> TraceStep {
         learned: false,
         category: None,
         processing_time_s: 0.0,
+        step_fraction: 1.0,
+        rank: 0,
+        recovery: false,
     }
 }

@@ -179,6 +179,27 @@ pub struct Knowledge {
     pkb: Vec<PatternRecord>,
     learned: Vec<PatternRecord>,
     net: MotionNet,
+    /// ARTa categories committed by the PKB (the first ones): never pruned.
+    #[serde(default = "twelve")]
+    pkb_categories: usize,
+    /// How each ARTa category's recalls turned out (index = category), for confidence pruning.
+    #[serde(default)]
+    recalls: Vec<RecallStats>,
+}
+
+fn twelve() -> usize {
+    12
+}
+
+/// How the recalls of one ARTa category turned out: a confidence factor in the spirit of
+/// Carpenter & Tan's rule pruning for Fuzzy ARTMAP, measured on-line. A recall *helped* when the
+/// motion it predicted was executed and F fell; it *misled* when F did not fall.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RecallStats {
+    /// Recalls followed by a lower F.
+    pub helped: u32,
+    /// Recalls followed by an F at least as high.
+    pub misled: u32,
 }
 
 impl Knowledge {
@@ -194,10 +215,14 @@ impl Knowledge {
         cfg: &NetworkConfig,
     ) -> Result<Self, KnowledgeError> {
         let mut net = MotionNet::new(cfg)?;
-        for r in pkb.iter().chain(&learned) {
+        for r in &pkb {
             net.train(&r.pattern, r.motion)?;
         }
-        Ok(Knowledge { pkb, learned, net })
+        let pkb_categories = net.categories();
+        for r in &learned {
+            net.train(&r.pattern, r.motion)?;
+        }
+        Ok(Knowledge { pkb, learned, net, pkb_categories, recalls: Vec::new() })
     }
 
     /// The same pairs with a freshly trained network.
@@ -224,6 +249,45 @@ impl Knowledge {
             self.learned.push(PatternRecord { pattern, motion, provenance });
         }
         Ok(t)
+    }
+
+    /// Records how a recall of ARTa category `category` turned out (see [`RecallStats`]).
+    pub fn record_recall(&mut self, category: usize, helped: bool) {
+        if category >= self.net.categories() {
+            return;
+        }
+        if self.recalls.len() <= category {
+            self.recalls.resize(self.net.categories(), RecallStats::default());
+        }
+        let s = &mut self.recalls[category];
+        if helped {
+            s.helped = s.helped.saturating_add(1);
+        } else {
+            s.misled = s.misled.saturating_add(1);
+        }
+    }
+
+    /// The recall statistics of ARTa category `category`.
+    pub fn recall_stats(&self, category: usize) -> RecallStats {
+        self.recalls.get(category).copied().unwrap_or_default()
+    }
+
+    /// Whether `category` was committed by the PKB (PKB categories are never pruned).
+    pub fn is_pkb_category(&self, category: usize) -> bool {
+        category < self.pkb_categories
+    }
+
+    /// Whether a learned category has misled at least `min_failures` times and more often than it
+    /// helped: its recall is skipped by the exploring policy (the pair stays in the EKB).
+    pub fn is_pruned(&self, category: usize, min_failures: u32) -> bool {
+        let s = self.recall_stats(category);
+        !self.is_pkb_category(category) && s.misled >= min_failures && s.misled > s.helped
+    }
+
+    /// The network's ranking of the motions for `pattern` ([`MotionNet::rank`]), skipping the
+    /// categories `usable` rejects.
+    pub fn rank(&self, pattern: &Pattern, usable: impl Fn(usize) -> bool) -> [Option<(f64, usize)>; 12] {
+        self.net.rank(pattern, usable)
     }
 
     /// The PKB pairs.

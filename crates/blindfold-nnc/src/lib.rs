@@ -81,13 +81,15 @@ pub mod encoding;
 pub mod knowledge;
 pub mod network;
 pub mod pattern;
+pub mod policy;
 pub mod selection;
 pub mod teach;
 
-pub use campaign::{CampaignError, CampaignOptions, PlannedInsertion, Protocol, run_campaign};
+pub use campaign::{CampaignError, CampaignOptions, PlannedInsertion, Protocol, RandomSpec, run_campaign};
 pub use config::{ConfigError, NncConfig};
 pub use controller::{Controller, ControllerError, InsertionMeta, InsertionRun};
 pub use ekb::{Ekb, EkbError};
 pub use knowledge::{Knowledge, KnowledgeError, Pkb, PkbEntry};
 pub use pattern::{Pattern, PatternError, Scaling};
+pub use policy::{Action, ExploringNnc, Observation, PaperNnc, Policy, PolicyError};
 pub use teach::{TeachError, teach_pkb};

@@ -67,6 +67,38 @@ impl MotionNet {
         Ok(Recall { motion, category: p.art_a_category })
     }
 
+    /// The network's ranking of the twelve motions for `pattern`: for each motion (in
+    /// [`PrimitiveMotion::ALL`] order) the best choice value `T_j = |I ∧ w_j| / (alpha + |w_j|)`
+    /// (eq. 2 of Carpenter et al.; the function Fuzzy ARTMAP's prediction maximises) over the ARTa
+    /// categories the map field sends to that motion and `usable` accepts, with that category;
+    /// `None` for a motion no usable category predicts. The first choice of [`MotionNet::predict`]
+    /// is the motion with the largest value when every category is usable. Allocation-free.
+    pub fn rank(&self, pattern: &[f64; DIM], usable: impl Fn(usize) -> bool) -> [Option<(f64, usize)>; 12] {
+        let art_a = self.net.art_a();
+        let alpha = art_a.params().alpha();
+        let mut best: [Option<(f64, usize)>; 12] = [None; 12];
+        for j in 0..art_a.len() {
+            if !usable(j) {
+                continue;
+            }
+            let Some(k) = self.net.map_field(j) else { continue };
+            let w = art_a.weights(j);
+            let (u, vc) = w.split_at(DIM);
+            let mut overlap = 0.0;
+            for i in 0..DIM {
+                overlap += pattern[i].min(u[i]) + (1.0 - pattern[i]).min(vc[i]);
+            }
+            let norm: f64 = w.iter().sum();
+            let t = overlap / (alpha + norm);
+            let m = encoding::decode(self.net.art_b().lower_corner(k)).index();
+            // Ties go to the lowest category index, as in prediction.
+            if best[m].is_none_or(|(bt, _)| t > bt) {
+                best[m] = Some((t, j));
+            }
+        }
+        best
+    }
+
     /// Number of committed ARTa categories.
     pub fn categories(&self) -> usize {
         self.net.art_a().len()

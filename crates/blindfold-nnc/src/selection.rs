@@ -32,6 +32,9 @@ pub enum Verdict {
     NotReducedEnough,
     /// Eq. (1) met but learning is disabled for this insertion.
     LearningOff,
+    /// Eq. (1) met, but the policy learns only corrections and the motion was the network's
+    /// first choice (configuration `policy.learn = "corrections"`).
+    NotACorrection,
 }
 
 impl Verdict {

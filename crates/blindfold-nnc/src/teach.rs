@@ -250,3 +250,48 @@ pub fn teach_pkb<C: Workcell>(cell: &mut C, cfg: &NncConfig, seed: u64, source: 
         entries,
     })
 }
+
+/// The PKB of Fig. 6 and 7 as the paper draws it: each pattern a *single* component, what a
+/// teacher reads pressing the peg against a rigid flat object with its face square to the push
+/// and the contact at the tool centre point, at `teach.target_fraction` of the range with the
+/// relieving sign (the motion moves along the component); `Z-` is the free-space pattern (all
+/// 0.5). No cell is needed: it is the idealisation of the paper's teaching, offered to study what
+/// the paper's PKB does in the chamfer (its answer to a chamfer contact, fz with a smaller lateral
+/// force, is the `Z+` of pressing onto a face, as in the paper's learning-off insertions, Table 1
+/// rows 15-16).
+pub fn single_component_pkb(cfg: &NncConfig) -> Pkb {
+    let scaling = Scaling::new(cfg.sensor());
+    let target = cfg.teach().target_fraction;
+    let entries = PrimitiveMotion::ALL
+        .iter()
+        .map(|&motion| {
+            let mut pattern = [0.5; 6];
+            if motion != PrimitiveMotion::ZMinus {
+                pattern[motion.axis().index()] = 0.5 + 0.5 * target * motion.sign().factor();
+            }
+            PkbEntry {
+                motion,
+                pattern,
+                wrench: scaling.wrench(&pattern),
+                taught_by: if motion == PrimitiveMotion::ZMinus {
+                    "free space: no load".to_string()
+                } else {
+                    format!(
+                        "single component {} at {target:.2} of its range (Fig. 6, rigid flat object)",
+                        ["fx", "fy", "fz", "mx", "my", "mz"][motion.axis().index()]
+                    )
+                },
+            }
+        })
+        .collect();
+    Pkb {
+        format: PKB_FORMAT.to_string(),
+        schema_version: PKB_SCHEMA_VERSION,
+        force_range_n: cfg.sensor().force_range_n(),
+        torque_range_nm: cfg.sensor().torque_range_nm(),
+        source: format!(
+            "single-component PKB of Fig. 6/7, target {target:.2} of the range (blindfold pkb teach --single-component)"
+        ),
+        entries,
+    }
+}

@@ -12,7 +12,7 @@ fn table1() -> &'static CampaignRecord {
     static RECORD: OnceLock<CampaignRecord> = OnceLock::new();
     RECORD.get_or_init(|| {
         let mut cell = SimCell::new(SimConfig::default()).unwrap();
-        let cfg = NncConfig::default();
+        let cfg = NncConfig::paper();
         let options = CampaignOptions { seed: 1, ekb: None };
         run_campaign(&mut cell, &cfg, &Pkb::shipped().unwrap(), &Protocol::table1(), &options, |_| {}).unwrap()
     })

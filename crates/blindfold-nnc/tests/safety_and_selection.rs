@@ -7,13 +7,13 @@ use blindfold_core::{CellError, ForceSensor, Geometry, PrimitiveMotion, SplitCel
 use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb};
 
 fn setup() -> (Controller, Knowledge) {
-    let cfg = NncConfig::default();
+    let cfg = NncConfig::paper();
     let kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
     (Controller::new(cfg), kb)
 }
 
 fn meta() -> InsertionMeta {
-    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true }
+    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
 }
 
 #[test]
@@ -181,7 +181,7 @@ impl blindfold_core::Workcell for TeachCell {
 
 #[test]
 fn teaching_never_keeps_a_reading_in_the_error_zone_even_at_the_target() {
-    let cfg = NncConfig::default();
+    let cfg = NncConfig::paper();
     let scaling = blindfold_nnc::Scaling::new(cfg.sensor());
     let depth = cfg.teach().insert_depth_steps;
     // X+ is taught first: descend into the hole in free space, then push X-. The first push

@@ -124,6 +124,9 @@ pub fn sample_insertion(spec: &SampleInsertion, learned: &mut Vec<PatternRecord>
             learned: learn,
             category: Some(m.index()),
             processing_time_s: 0.002 + 0.0005 * noise(seed + s as u64),
+            step_fraction: 1.0,
+            rank: 0,
+            recovery: false,
         });
     }
     let outcome = if spec.error_stop {
@@ -140,6 +143,9 @@ pub fn sample_insertion(spec: &SampleInsertion, learned: &mut Vec<PatternRecord>
             learned: false,
             category: None,
             processing_time_s: 0.001,
+            step_fraction: 1.0,
+            rank: 0,
+            recovery: false,
         });
         Outcome::ErrorZone { force: eq2(&w), limit: FORCE_LIMIT }
     } else {
@@ -162,6 +168,9 @@ pub fn sample_insertion(spec: &SampleInsertion, learned: &mut Vec<PatternRecord>
                 learned: false,
                 category: Some(PrimitiveMotion::ZMinus.index()),
                 processing_time_s: 0.002,
+                step_fraction: 1.0,
+                rank: 0,
+                recovery: false,
             });
         }
         Outcome::Inserted

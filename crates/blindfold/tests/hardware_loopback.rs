@@ -32,7 +32,7 @@ fn setup() -> TrialSetup {
 }
 
 fn meta() -> InsertionMeta {
-    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true }
+    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
 }
 
 fn in_process() -> InsertionRun {

@@ -5,7 +5,7 @@ use super::cell::{CellArgs, open_cell};
 use super::pkb::{load_config, load_pkb};
 use blindfold_core::paper::TABLE1;
 use blindfold_core::record::{CampaignRecord, InsertionRecord};
-use blindfold_nnc::{CampaignOptions, Protocol, run_campaign};
+use blindfold_nnc::{CampaignOptions, Protocol, RandomSpec, run_campaign};
 use std::path::PathBuf;
 
 /// Which protocol.
@@ -30,6 +30,13 @@ pub struct CampaignArgs {
     /// --learning off` runs the PKB alone on random offsets).
     #[arg(long, value_enum)]
     pub learning: Option<super::insert::OnOff>,
+    /// Random protocol: offsets uniform in the disc of this radius, mm.
+    #[arg(long, default_value_t = 2.5, value_name = "MM")]
+    pub max_offset_mm: f64,
+    /// Random protocol: orientation errors uniform in [-D, D] degrees (square and
+    /// radiused-square pegs; a circular peg has none).
+    #[arg(long, default_value_t = 0.0, value_name = "D")]
+    pub max_rz_deg: f64,
     /// Seed of the run (trial noise; the random protocol's draws).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -67,8 +74,20 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
             }
             Protocol::table1()
         }
-        ProtocolKind::Random => Protocol::random(args.insertions.unwrap_or(22), args.seed),
+        ProtocolKind::Random => {
+            if !(args.max_offset_mm.is_finite() && (0.0..=10.0).contains(&args.max_offset_mm)) {
+                anyhow::bail!("--max-offset-mm {} must be in [0, 10] mm", args.max_offset_mm);
+            }
+            if !(args.max_rz_deg.is_finite() && (0.0..=10.0).contains(&args.max_rz_deg)) {
+                anyhow::bail!("--max-rz-deg {} must be in [0, 10] degrees", args.max_rz_deg);
+            }
+            let spec = RandomSpec { max_offset_mm: args.max_offset_mm, max_rz_deg: args.max_rz_deg };
+            Protocol::random_with(args.insertions.unwrap_or(22), args.seed, &spec)
+        }
     };
+    if args.protocol == ProtocolKind::Table1 && (args.max_offset_mm != 2.5 || args.max_rz_deg != 0.0) {
+        anyhow::bail!("--max-offset-mm and --max-rz-deg apply to --protocol random");
+    }
     if let Some(l) = args.learning {
         for p in &mut protocol.insertions {
             p.learning = l == super::insert::OnOff::On;

@@ -78,7 +78,12 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
     let [dx, dy, drz] = args.offset;
     let setup = TrialSetup::from_mm_deg(args.geometry, [dx, dy], drz, args.seed);
     cell.begin_trial(&setup).context("setting up the trial")?;
-    let meta = InsertionMeta { index: completed + 1, geometry: args.geometry, learning: args.learning == OnOff::On };
+    let meta = InsertionMeta {
+        index: completed + 1,
+        geometry: args.geometry,
+        learning: args.learning == OnOff::On,
+        seed: args.seed,
+    };
     let run = Controller::new(cfg).insert(&mut cell, &mut knowledge, &meta)?;
     let record = run.into_record([dx, dy], drz, cell.ground_truth());
     if let Some(path) = &args.ekb {

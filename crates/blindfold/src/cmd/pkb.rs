@@ -32,6 +32,10 @@ pub struct TeachArgs {
     /// Seed of the teaching trials (sensor noise).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Write the idealised single-component PKB of Figs. 6-7 (each pattern one component at the
+    /// teaching target, as against a rigid flat object) instead of teaching on the cell.
+    #[arg(long)]
+    pub single_component: bool,
     /// The cell.
     #[command(flatten)]
     pub cell: CellArgs,
@@ -64,6 +68,13 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
                 std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
             }
             super::check_writable(&args.output)?;
+            if args.single_component {
+                let pkb = blindfold_nnc::teach::single_component_pkb(&cfg);
+                super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
+                print_pkb(&pkb);
+                println!("wrote {}", args.output.display());
+                return Ok(());
+            }
             let mut cell = open_cell(&args.cell)?;
             let source = format!("{:?} cell", args.cell.cell).to_lowercase();
             let source = match &args.cell.sim_config {

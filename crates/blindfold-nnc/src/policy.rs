@@ -1,0 +1,347 @@
+//! Decision policies: what to do next from the reading and this insertion's history, and what to
+//! learn from the outcome of a motion.
+//!
+//! The insertion loop ([`crate::controller`]) owns everything that is not a decision: reading the
+//! sensor, the error zone, the end condition, limit-cycle detection and recovery, the trace and
+//! the timing. A [`Policy`] only answers two questions per step:
+//!
+//! 1. [`Policy::decide`]: which primitive motion, at which fraction of the primitive step;
+//! 2. [`Policy::learn`]: given the readings before and after that motion, what (if anything) to
+//!    learn, through the pattern-motion selection module ([`crate::selection`], eq. 1).
+//!
+//! Two policies share the knowledge base ([`Knowledge`]):
+//!
+//! - [`PaperNnc`] is the paper's NNC (section 6.1, Fig. 8): the network's first choice, every pair
+//!   eq. (1) accepts learned. `configs/paper.toml`.
+//! - [`ExploringNnc`] is the default controller. It keeps the paper's network and selection rule
+//!   and adds what a blindfolded person does when a move does not work:
+//!   - **ranked alternatives instead of revisits**: the network ranks every motion by its best
+//!     category's choice value ([`Knowledge::rank`]); a motion that would bring the arm back to a
+//!     commanded pose already visited in this insertion (the Z+ that undoes a Z-, the X- that undoes
+//!     an X+) is skipped for the next-ranked one. The skipped move costs nothing: it is never
+//!     executed. What the next-ranked motion then achieves is learned by eq. (1) like any other
+//!     motion, so a contact the PKB answered wrongly gets the answer that worked;
+//!   - **refined steps**: a lateral or angular motion that reverses the previous one on its axis
+//!     is made at half that one's size (down to `min_step_fraction`): with 0.5 mm steps against
+//!     0.1 mm clearance a reversal says the target lies between the two poses, and halving is
+//!     bisection. Full steps return after `refine_reset_z_steps` consecutive Z- steps;
+//!   - **confidence pruning** (Carpenter & Tan's confidence factors, measured on-line): each
+//!     category counts recalls followed by a lower F (helped) and by an F at least as high
+//!     (misled); a learned category that misled at least `prune_min_failures` times and more often
+//!     than it helped is skipped by the ranking. PKB categories are never pruned.
+//!
+//! Neither policy sees the cell's ground truth: only readings, its own commanded motions and its
+//! knowledge. The commanded pose the exploring policy remembers is the robot's own proprioception
+//! (the sum of the increments it commanded), not the hole's position.
+
+use crate::config::{LearnRule, NncConfig, PolicyKind};
+use crate::controller::InsertionMeta;
+use crate::knowledge::{Knowledge, KnowledgeError};
+use crate::pattern::Pattern;
+use crate::selection::{self, Verdict};
+use blindfold_core::record::{PatternRecord, Provenance};
+use blindfold_core::{Axis, PoseIncrement, PrimitiveMotion, Wrench};
+use std::collections::HashMap;
+
+/// One reading as the controller uses it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observation {
+    /// The wrench, tared if configured, moments about the TCP (N, N m).
+    pub wrench: Wrench,
+    /// F of eq. (2), N-equivalent.
+    pub force_n: f64,
+    /// The scaled pattern in [0, 1]^6.
+    pub pattern: Pattern,
+}
+
+/// Where the insertion stands, as the loop tracks it (nothing here comes from the cell's ground
+/// truth).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepContext {
+    /// Step number in this insertion, 0-based.
+    pub step: usize,
+    /// The commanded pose relative to the approach pose: the sum of the increments commanded so
+    /// far, `[x, y, z]` in m and `[rx, ry, rz]` in rad.
+    pub commanded: [f64; 6],
+    /// Net descent: Z- steps minus Z+ steps.
+    pub net_descent: i64,
+}
+
+/// A decision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Action {
+    /// The primitive motion.
+    pub motion: PrimitiveMotion,
+    /// Fraction of the primitive step, in (0, 1] (1 for the paper's NNC).
+    pub step_fraction: f64,
+    /// The ARTa category whose prediction this is.
+    pub category: Option<usize>,
+    /// Rank of the motion in the network's ranking (0 = the network's first choice).
+    pub rank: usize,
+}
+
+impl Action {
+    /// The increment to command, SI.
+    pub fn increment(&self, steps: &blindfold_core::StepSizes) -> PoseIncrement {
+        let inc = self.motion.increment(steps);
+        if self.step_fraction == 1.0 { inc } else { inc.scaled(self.step_fraction) }
+    }
+}
+
+/// What happened after a motion: the input of [`Policy::learn`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transition<'a> {
+    /// The reading the decision was made on.
+    pub before: &'a Observation,
+    /// The decision, as executed.
+    pub action: &'a Action,
+    /// The reading after the motion.
+    pub after: &'a Observation,
+    /// Where the insertion stood when deciding.
+    pub context: &'a StepContext,
+}
+
+/// What [`Policy::learn`] did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learned {
+    /// The selection module's verdict.
+    pub verdict: Verdict,
+    /// The pair learned, if any.
+    pub pair: Option<PatternRecord>,
+}
+
+/// A failure of a policy (the network rejected an input).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PolicyError {
+    /// The knowledge base failed.
+    #[error(transparent)]
+    Knowledge(#[from] KnowledgeError),
+}
+
+/// A decision policy for the insertion loop (see the module docs).
+pub trait Policy {
+    /// A short name for records (`paper`, `exploring`).
+    fn name(&self) -> &'static str;
+    /// A new insertion starts: forget per-insertion state.
+    fn begin(&mut self, meta: &InsertionMeta);
+    /// The motion to make from `obs`.
+    fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError>;
+    /// Learn from the outcome of a motion (the selection module decides whether anything is).
+    fn learn(&mut self, t: &Transition<'_>) -> Result<Learned, PolicyError>;
+    /// The loop lifted the arm to recover (limit cycle or error zone): per-insertion memory of
+    /// the poses near the contact may be forgotten.
+    fn recovered(&mut self) {}
+}
+
+/// The policy `cfg` names, over `knowledge`.
+pub fn for_config<'k>(cfg: &NncConfig, knowledge: &'k mut Knowledge) -> Box<dyn Policy + 'k> {
+    match cfg.policy().kind {
+        PolicyKind::Paper => Box::new(PaperNnc::new(*cfg, knowledge)),
+        PolicyKind::Exploring => Box::new(ExploringNnc::new(*cfg, knowledge)),
+    }
+}
+
+/// Trains the pair if the selection module says so (shared by both policies).
+fn select_and_learn(
+    cfg: &NncConfig,
+    knowledge: &mut Knowledge,
+    meta: &InsertionMeta,
+    t: &Transition<'_>,
+    offered: bool,
+) -> Result<Learned, PolicyError> {
+    let sel = cfg.selection();
+    let motion = t.action.motion;
+    let mut verdict = selection::classify(sel, t.before.force_n, t.after.force_n, motion, meta.learning);
+    if verdict == Verdict::Learn && !offered {
+        verdict = Verdict::NotACorrection;
+    }
+    let mut pair = None;
+    if verdict == Verdict::Learn {
+        let provenance = Provenance::Learned { insertion: meta.index, geometry: meta.geometry, step: t.context.step };
+        let trained = knowledge.learn(t.before.pattern, motion, provenance.clone())?;
+        if trained.category.is_some() {
+            pair = Some(PatternRecord { pattern: t.before.pattern, motion, provenance });
+        }
+    }
+    Ok(Learned { verdict, pair })
+}
+
+/// The paper's NNC (section 6.1): the network's first choice at full step; learn what eq. (1)
+/// accepts.
+#[derive(Debug)]
+pub struct PaperNnc<'k> {
+    cfg: NncConfig,
+    knowledge: &'k mut Knowledge,
+    meta: Option<InsertionMeta>,
+}
+
+impl<'k> PaperNnc<'k> {
+    /// Over `knowledge`, with `cfg`'s selection thresholds.
+    pub fn new(cfg: NncConfig, knowledge: &'k mut Knowledge) -> Self {
+        PaperNnc { cfg, knowledge, meta: None }
+    }
+}
+
+fn meta_or_default(meta: &Option<InsertionMeta>) -> InsertionMeta {
+    meta.unwrap_or(InsertionMeta { index: 0, geometry: blindfold_core::Geometry::Circular, learning: false, seed: 0 })
+}
+
+impl Policy for PaperNnc<'_> {
+    fn name(&self) -> &'static str {
+        "paper"
+    }
+
+    fn begin(&mut self, meta: &InsertionMeta) {
+        self.meta = Some(*meta);
+    }
+
+    fn decide(&mut self, obs: &Observation, _ctx: &StepContext) -> Result<Action, PolicyError> {
+        let r = self.knowledge.predict(&obs.pattern)?;
+        Ok(Action { motion: r.motion, step_fraction: 1.0, category: Some(r.category), rank: 0 })
+    }
+
+    fn learn(&mut self, t: &Transition<'_>) -> Result<Learned, PolicyError> {
+        let meta = meta_or_default(&self.meta);
+        select_and_learn(&self.cfg, self.knowledge, &meta, t, true)
+    }
+}
+
+/// A commanded pose quantised to 1 µm / 1 µrad, so that increments summed in a different order
+/// compare equal.
+type PoseKey = [i64; 6];
+
+fn key(p: &[f64; 6]) -> PoseKey {
+    p.map(|v| (v * 1e6).round() as i64)
+}
+
+/// The default controller (see the module docs).
+#[derive(Debug)]
+pub struct ExploringNnc<'k> {
+    cfg: NncConfig,
+    knowledge: &'k mut Knowledge,
+    meta: Option<InsertionMeta>,
+    /// Commanded poses visited in this insertion (since the last recovery).
+    visited: HashMap<PoseKey, u32>,
+    /// Per axis: sign of the last motion along it and the fraction it was made at.
+    last: [Option<(PrimitiveMotion, f64)>; 6],
+    /// Consecutive Z- steps.
+    descending: usize,
+}
+
+impl<'k> ExploringNnc<'k> {
+    /// Over `knowledge`, with `cfg`'s policy settings.
+    pub fn new(cfg: NncConfig, knowledge: &'k mut Knowledge) -> Self {
+        ExploringNnc { cfg, knowledge, meta: None, visited: HashMap::new(), last: [None; 6], descending: 0 }
+    }
+
+    /// The step fraction `motion` would be made at now.
+    fn fraction(&self, motion: PrimitiveMotion) -> f64 {
+        let p = self.cfg.policy();
+        let axis = motion.axis();
+        match self.last[axis.index()] {
+            _ if !p.refine_steps || matches!(axis, Axis::Z) => 1.0,
+            Some((prev, f)) if prev == motion.opposite() => (f * 0.5).max(p.min_step_fraction),
+            Some((_, f)) => f,
+            None => 1.0,
+        }
+    }
+}
+
+impl Policy for ExploringNnc<'_> {
+    fn name(&self) -> &'static str {
+        "exploring"
+    }
+
+    fn begin(&mut self, meta: &InsertionMeta) {
+        self.meta = Some(*meta);
+        self.visited.clear();
+        self.visited.insert(key(&[0.0; 6]), 1);
+        self.last = [None; 6];
+        self.descending = 0;
+    }
+
+    fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
+        let p = *self.cfg.policy();
+        let kb = &*self.knowledge;
+        let ranking = kb.rank(&obs.pattern, |j| !p.prune_misleading || !kb.is_pruned(j, p.prune_min_failures));
+        let mut order: Vec<(f64, usize, PrimitiveMotion)> =
+            PrimitiveMotion::ALL.iter().filter_map(|&m| ranking[m.index()].map(|(t, j)| (t, j, m))).collect();
+        if order.is_empty() {
+            // Every category pruned or unmapped: the plain prediction (PKB categories are never
+            // pruned, so this is a network without any, which predict reports as an error).
+            let r = self.knowledge.predict(&obs.pattern)?;
+            return Ok(Action { motion: r.motion, step_fraction: 1.0, category: Some(r.category), rank: 0 });
+        }
+        // Highest choice first; ties to the lower category, as prediction does.
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let steps = *self.cfg.steps();
+        let mut fallback = None;
+        for (rank, &(_, category, motion)) in order.iter().enumerate() {
+            let step_fraction = self.fraction(motion);
+            let action = Action { motion, step_fraction, category: Some(category), rank };
+            if !p.avoid_revisits {
+                return Ok(action);
+            }
+            let inc = action.increment(&steps).components();
+            let mut next = ctx.commanded;
+            for (n, d) in next.iter_mut().zip(inc) {
+                *n += d;
+            }
+            let visits = self.visited.get(&key(&next)).copied().unwrap_or(0);
+            if visits == 0 {
+                return Ok(action);
+            }
+            // Every candidate revisits: the least-visited one (the loop's limit-cycle detector
+            // takes over if that keeps happening).
+            if fallback.is_none_or(|(v, _)| visits < v) {
+                fallback = Some((visits, action));
+            }
+        }
+        Ok(fallback.expect("order is not empty").1)
+    }
+
+    fn learn(&mut self, t: &Transition<'_>) -> Result<Learned, PolicyError> {
+        let meta = meta_or_default(&self.meta);
+        let a = t.action;
+        // Proprioception: where the command went, how the axis was last moved.
+        let inc = a.increment(self.cfg.steps()).components();
+        let mut next = t.context.commanded;
+        for (n, d) in next.iter_mut().zip(inc) {
+            *n += d;
+        }
+        *self.visited.entry(key(&next)).or_insert(0) += 1;
+        if a.motion == PrimitiveMotion::ZMinus {
+            self.descending += 1;
+            if self.descending >= self.cfg.policy().refine_reset_z_steps {
+                self.last = [None; 6];
+            }
+        } else {
+            self.descending = 0;
+        }
+        if a.motion.is_alignment() && !a.motion.is_insertion_axis() {
+            self.last[a.motion.axis().index()] = Some((a.motion, a.step_fraction));
+        }
+        // Confidence: did the recalled motion lower F? Only in contact (in free space every
+        // motion "works").
+        let in_contact = t.before.force_n >= self.cfg.selection().free_space_threshold_n;
+        if let (Some(j), true) = (a.category, in_contact && a.motion.is_alignment()) {
+            self.knowledge.record_recall(j, t.after.force_n < t.before.force_n);
+        }
+        // A refined step is the loop's bisection, not a primitive motion: recalled, the pair would
+        // be executed at full step (ARTb codes the motion, not its size), so only full steps are
+        // offered.
+        let offered = a.step_fraction == 1.0
+            && match self.cfg.policy().learn {
+                LearnRule::Eq1 => true,
+                LearnRule::Corrections => a.rank > 0,
+            };
+        select_and_learn(&self.cfg, self.knowledge, &meta, t, offered)
+    }
+
+    fn recovered(&mut self) {
+        // After a lift the arm comes back down along new poses; refined steps restart at full size.
+        self.last = [None; 6];
+        self.descending = 0;
+    }
+}

@@ -103,7 +103,7 @@ impl Protocol {
     /// the square and radiused-square pegs only (a circular peg has no Rz error to correct).
     pub fn random_with(n: usize, seed: u64, spec: &RandomSpec) -> Self {
         let mut rng = SplitMix64::new(seed);
-        let mut rz_rng = SplitMix64::new(seed ^ 0x5EED_0F_52);
+        let mut rz_rng = SplitMix64::new(seed ^ 0x5EED_0F52);
         let insertions = (1..=n)
             .map(|index| {
                 let geometry = Geometry::ALL[(rng.next_u64() % Geometry::ALL.len() as u64) as usize];

@@ -489,7 +489,7 @@ impl NncConfig {
         let p = &raw.policy;
         let min_frac = p.min_step_fraction.unwrap_or(0.125);
         let min_step_fraction =
-            check("policy.min_step_fraction", min_frac, min_frac >= 0.01 && min_frac <= 1.0, "must be in [0.01, 1]")?;
+            check("policy.min_step_fraction", min_frac, (0.01..=1.0).contains(&min_frac), "must be in [0.01, 1]")?;
         let policy = PolicyConfig {
             kind: p.kind.unwrap_or(PolicyKind::Exploring),
             refine_steps: p.refine_steps.unwrap_or(true),

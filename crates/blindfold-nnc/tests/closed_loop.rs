@@ -114,3 +114,57 @@ fn a_whole_campaign_takes_well_under_a_second_of_controller_time() {
     let total: f64 = table1().insertions.iter().map(|r| r.processing_time_s).sum();
     assert!(total < 0.5, "controller time {total} s");
 }
+
+fn campaign(cfg: &NncConfig, protocol: &Protocol, seed: u64, ekb: Option<std::path::PathBuf>) -> CampaignRecord {
+    let mut cell = SimCell::new(SimConfig::default()).unwrap();
+    let options = CampaignOptions { seed, ekb };
+    run_campaign(&mut cell, cfg, &Pkb::shipped().unwrap(), protocol, &options, |_| {}).unwrap()
+}
+
+#[test]
+fn the_default_controller_inserts_all_of_table1_and_a_second_run_on_its_ekb_does_as_well() {
+    let dir = tempfile::tempdir().unwrap();
+    let ekb = dir.path().join("ekb.json");
+    let cfg = NncConfig::default();
+    let first = campaign(&cfg, &Protocol::table1(), 1, Some(ekb.clone()));
+    let second = campaign(&cfg, &Protocol::table1(), 1, Some(ekb));
+    for r in [&first, &second] {
+        let failed: Vec<_> = r.insertions.iter().filter(|i| !i.success).map(|i| (i.index, &i.outcome)).collect();
+        assert!(failed.is_empty(), "{failed:?}");
+    }
+    let align = |r: &CampaignRecord| r.insertions.iter().map(|i| i.alignment_motions).sum::<usize>();
+    assert!(align(&second) <= align(&first), "second {} vs first {}", align(&second), align(&first));
+}
+
+#[test]
+fn on_random_offsets_the_default_controller_with_learning_inserts_as_often_as_the_pkb_alone() {
+    // Seed 17 was not used to choose the controller's settings.
+    let cfg = NncConfig::default();
+    let on = campaign(&cfg, &Protocol::random(12, 17), 17, None);
+    let mut off_protocol = Protocol::random(12, 17);
+    off_protocol.insertions.iter_mut().for_each(|p| p.learning = false);
+    let off = campaign(&cfg, &off_protocol, 17, None);
+    let ok = |r: &CampaignRecord| r.insertions.iter().filter(|i| i.success).count();
+    assert_eq!(ok(&on), 12, "{:?}", on.insertions.iter().map(|i| &i.outcome).collect::<Vec<_>>());
+    assert!(ok(&on) >= ok(&off));
+    // Nothing is ever commanded back to a visited pose except through the loop's recovery.
+    for ins in &on.insertions {
+        assert!(ins.trace.iter().all(|s| s.step_fraction > 0.0 && s.step_fraction <= 1.0));
+    }
+}
+
+#[test]
+fn the_random_protocol_draws_rz_errors_only_for_pegs_that_have_them() {
+    let spec = blindfold_nnc::RandomSpec { max_offset_mm: 2.5, max_rz_deg: 2.0 };
+    let with = Protocol::random_with(40, 3, &spec);
+    let without = Protocol::random(40, 3);
+    for (a, b) in with.insertions.iter().zip(&without.insertions) {
+        assert_eq!((a.geometry, a.offset_mm), (b.geometry, b.offset_mm), "Rz draws leave the offsets alone");
+        assert_eq!(b.offset_deg, 0.0);
+        assert!(a.offset_deg.abs() <= 2.0);
+        if a.geometry == blindfold_core::Geometry::Circular {
+            assert_eq!(a.offset_deg, 0.0);
+        }
+    }
+    assert!(with.insertions.iter().any(|p| p.offset_deg.abs() > 0.5), "some errors are drawn");
+}

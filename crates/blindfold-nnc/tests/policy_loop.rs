@@ -1,0 +1,127 @@
+//! The insertion loop and the default (exploring) policy with scripted sensors: limit cycles,
+//! recovery, revisits, refined steps, and what is offered for learning.
+
+use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
+use blindfold_core::record::{Outcome, Zone};
+use blindfold_core::{Geometry, PrimitiveMotion, SplitCell, Wrench};
+use blindfold_nnc::policy::{ExploringNnc, Observation, Policy, StepContext};
+use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb, Scaling};
+
+fn meta() -> InsertionMeta {
+    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
+}
+
+/// The sensor reading that the shipped PKB's pattern for `m` was scaled from.
+fn pkb_wrench(cfg: &NncConfig, m: PrimitiveMotion) -> Wrench {
+    let pkb = Pkb::shipped().unwrap();
+    let e = pkb.entries.iter().find(|e| e.motion == m).unwrap();
+    Scaling::new(cfg.sensor()).sensor_wrench(&e.pattern)
+}
+
+fn obs(cfg: &NncConfig, m: PrimitiveMotion) -> Observation {
+    let s = Scaling::new(cfg.sensor());
+    let w = s.at_tcp(&pkb_wrench(cfg, m));
+    Observation { wrench: w, force_n: s.force(&w), pattern: s.pattern(&w).unwrap() }
+}
+
+/// A sensor that alternates the X+ and X- PKB readings: the paper's NNC answers X+, X-, X+, ...
+fn alternating(cfg: &NncConfig, n: usize) -> ScriptedSensor {
+    let (a, b) = (pkb_wrench(cfg, PrimitiveMotion::XPlus), pkb_wrench(cfg, PrimitiveMotion::XMinus));
+    ScriptedSensor::new((0..n).map(|i| if i % 2 == 0 { a } else { b }).collect())
+}
+
+#[test]
+fn the_paper_profile_runs_a_two_cycle_to_the_step_budget() {
+    let cfg = NncConfig::paper();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
+    assert_eq!(run.outcome, Outcome::StepBudgetExhausted { budget: 300 });
+    assert_eq!(run.total_motions, 300);
+}
+
+#[test]
+fn a_detected_limit_cycle_ends_early_with_its_own_outcome() {
+    let text = "[policy]\nkind = \"paper\"\n[insertion]\nlimit_cycle_visits = 3\nrecovery_attempts = 0\n";
+    let cfg = NncConfig::from_toml_str(text).unwrap();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
+    assert_eq!(run.outcome, Outcome::LimitCycle { visits: 3, recoveries: 0 });
+    // Start pose, X+, back (2nd visit), X+, back (3rd visit): four motions.
+    assert_eq!(run.total_motions, 4);
+}
+
+#[test]
+fn a_limit_cycle_is_lifted_out_of_before_giving_up() {
+    let text = "[policy]\nkind = \"paper\"\n[insertion]\nlimit_cycle_visits = 3\nrecovery_attempts = 2\nrecovery_lift_steps = 4\n";
+    let cfg = NncConfig::from_toml_str(text).unwrap();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
+    assert!(matches!(run.outcome, Outcome::LimitCycle { recoveries: 2, .. }), "{:?}", run.outcome);
+    let lifts: Vec<_> = run.trace.iter().filter(|s| s.recovery).collect();
+    assert_eq!(lifts.len(), 8, "two lifts of four Z+ steps");
+    assert!(lifts.iter().all(|s| s.motion == Some(PrimitiveMotion::ZPlus) && !s.learned));
+}
+
+#[test]
+fn the_error_zone_is_lifted_out_of_when_recovery_is_on() {
+    let cfg = NncConfig::default();
+    assert!(cfg.insertion().recovery_attempts > 0);
+    let limit = cfg.selection().force_limit_n;
+    // Free space, a hard contact after the first motion, then free space again once lifted.
+    let sensor = ScriptedSensor::new(vec![Wrench::ZERO, Wrench::new([0.0, 0.0, limit * 1.1], [0.0; 3]), Wrench::ZERO]);
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert_eq!(run.outcome, Outcome::Inserted);
+    assert!(run.trace.iter().any(|s| s.zone == Zone::Error), "the error-zone reading is recorded");
+    let lifts = run.trace.iter().filter(|s| s.recovery).count();
+    assert_eq!(lifts, cfg.insertion().recovery_lift_steps);
+    assert!(run.learned.is_empty(), "nothing learned from the error zone or a lift");
+}
+
+#[test]
+fn the_exploring_policy_never_commands_a_revisit_while_another_motion_is_left() {
+    let cfg = NncConfig::default();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut p = ExploringNnc::new(cfg, &mut kb);
+    p.begin(&meta());
+    // Pressing onto a face after one Z- step: the network's first choice, Z+, would go back to
+    // the start pose, which is visited.
+    let pressing = obs(&cfg, PrimitiveMotion::ZPlus);
+    let after_z_minus = StepContext { step: 1, commanded: [0.0, 0.0, -0.5e-3, 0.0, 0.0, 0.0], net_descent: 1 };
+    let a = p.decide(&pressing, &after_z_minus).unwrap();
+    assert_ne!(a.motion, PrimitiveMotion::ZPlus);
+    assert!(a.rank > 0, "an explored (next-ranked) motion");
+    // From a pose not visited the first choice stands.
+    let fresh = StepContext { step: 1, commanded: [1e-3, 0.0, -0.5e-3, 0.0, 0.0, 0.0], net_descent: 1 };
+    assert_eq!(p.decide(&pressing, &fresh).unwrap().motion, PrimitiveMotion::ZPlus);
+}
+
+#[test]
+fn a_reversal_is_made_at_half_the_step_down_to_the_smallest() {
+    let cfg = NncConfig::default();
+    let sensor = alternating(&cfg, 1000);
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
+    let fractions: Vec<f64> = run.trace.iter().take(4).map(|s| s.step_fraction).collect();
+    assert_eq!(fractions, [1.0, 0.5, 0.25, 0.125]);
+    let x: f64 = cell.robot.moves.iter().take(4).map(|m| m.components()[0]).sum();
+    assert!((x - (0.5 - 0.25 + 0.125 - 0.0625) * 1e-3).abs() < 1e-12, "bisection: {x}");
+    // At the smallest step the next reversal (X+ by 0.0625 mm) would return to 0.375 mm, a pose
+    // already visited: the next-ranked motion is taken instead.
+    assert_ne!(run.trace[4].motion, Some(PrimitiveMotion::XPlus));
+    assert!(run.trace[4].rank > 0);
+}
+
+#[test]
+fn the_paper_policy_makes_every_step_at_full_size_and_rank_zero() {
+    let cfg = NncConfig::paper();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 40) };
+    let run = Controller::new(cfg).insert(&mut cell, &mut kb, &meta()).unwrap();
+    assert!(run.trace.iter().all(|s| s.step_fraction == 1.0 && s.rank == 0 && !s.recovery));
+}

@@ -276,8 +276,14 @@ impl Policy for ExploringNnc<'_> {
         // Highest choice first; ties to the lower category, as prediction does.
         order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         let steps = *self.cfg.steps();
+        let in_contact = obs.force_n >= self.cfg.selection().free_space_threshold_n;
         let mut fallback = None;
         for (rank, &(_, category, motion)) in order.iter().enumerate() {
+            // Never explore *into* a load: Z- in contact only as the network's own first choice
+            // (pressing harder where the network said otherwise is how sensors and parts break).
+            if rank > 0 && in_contact && motion == PrimitiveMotion::ZMinus {
+                continue;
+            }
             let step_fraction = self.fraction(motion);
             let action = Action { motion, step_fraction, category: Some(category), rank };
             if !p.avoid_revisits {
@@ -298,7 +304,11 @@ impl Policy for ExploringNnc<'_> {
                 fallback = Some((visits, action));
             }
         }
-        Ok(fallback.expect("order is not empty").1)
+        match fallback {
+            Some((_, action)) => Ok(action),
+            // Only Z- was left, in contact: lift instead (a revisit the loop's detector counts).
+            None => Ok(Action { motion: PrimitiveMotion::ZPlus, step_fraction: 1.0, category: None, rank: order.len() }),
+        }
     }
 
     fn learn(&mut self, t: &Transition<'_>) -> Result<Learned, PolicyError> {

@@ -151,8 +151,20 @@ pub struct PatternRecord {
     pub pattern: [f64; 6],
     /// The motion it maps to.
     pub motion: PrimitiveMotion,
+    /// Fraction of the primitive step the motion was made at when it earned the pair (1 for the
+    /// PKB and the paper's NNC; a refined step of the default controller is smaller).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub step_fraction: f64,
+    /// The controller's net descent (Z- steps minus Z+ steps) when the pair was earned: where in
+    /// the insertion it was learned, from the robot's own commands (absent for the PKB).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_steps: Option<i64>,
     /// Where it came from.
     pub provenance: Provenance,
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
 }
 
 /// A campaign: what `blindfold campaign --json` writes and `blindfold report` reads.

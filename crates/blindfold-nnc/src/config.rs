@@ -141,6 +141,11 @@ pub struct RawPolicy {
     pub prune_misleading: Option<bool>,
     /// Misleading recalls before a learned category can be pruned.
     pub prune_min_failures: Option<u32>,
+    /// Recall a learned category's motion at the step size that earned it.
+    pub recall_step_fraction: Option<bool>,
+    /// Recall a learned category only within this many net Z- steps of where it was learned
+    /// (0: anywhere).
+    pub recall_depth_window: Option<usize>,
     /// `eq1` (every pair eq. 1 accepts) or `corrections` (only pairs whose motion was not the
     /// network's first choice).
     pub learn: Option<LearnRule>,
@@ -302,6 +307,11 @@ pub struct PolicyConfig {
     pub prune_min_failures: u32,
     /// Which pairs are offered to the selection module.
     pub learn: LearnRule,
+    /// Recall a learned category's motion at the step size that earned it.
+    pub recall_step_fraction: bool,
+    /// Recall a learned category only within this many net Z- steps of where it was learned
+    /// (0: anywhere).
+    pub recall_depth_window: usize,
 }
 
 /// Validated teaching procedure settings (section 5.1).
@@ -513,6 +523,18 @@ impl NncConfig {
                 f
             },
             learn: p.learn.unwrap_or(LearnRule::Corrections),
+            recall_step_fraction: p.recall_step_fraction.unwrap_or(true),
+            recall_depth_window: {
+                let w = p.recall_depth_window.unwrap_or(DEFAULT_RECALL_DEPTH_WINDOW);
+                if w > 1000 {
+                    return Err(ConfigError::Invalid {
+                        key: "policy.recall_depth_window",
+                        value: w.to_string(),
+                        reason: "must be at most 1000 steps",
+                    });
+                }
+                w
+            },
         };
 
         let t = &raw.teach;
@@ -586,6 +608,8 @@ pub const PAPER_TOML: &str = include_str!("../../../configs/paper.toml");
 /// paper's 0.2 lets learned chamfer grazes grow the PKB's boxes toward zero load; see
 /// docs/EXPERIMENTS.md).
 pub const DEFAULT_RHO_A_BAR: f64 = 0.999;
+/// Default depth window of a learned category's recall, net Z- steps.
+pub const DEFAULT_RECALL_DEPTH_WINDOW: usize = 8;
 /// Default visits of one commanded pose that make a limit cycle.
 pub const DEFAULT_LIMIT_CYCLE_VISITS: usize = 3;
 /// Default lift-and-retry recoveries.

@@ -163,7 +163,13 @@ impl Pkb {
     pub fn records(&self) -> Vec<PatternRecord> {
         self.entries
             .iter()
-            .map(|e| PatternRecord { pattern: e.pattern, motion: e.motion, provenance: Provenance::Pkb })
+            .map(|e| PatternRecord {
+                pattern: e.pattern,
+                motion: e.motion,
+                step_fraction: 1.0,
+                depth_steps: None,
+                provenance: Provenance::Pkb,
+            })
             .collect()
     }
 }
@@ -185,6 +191,20 @@ pub struct Knowledge {
     /// How each ARTa category's recalls turned out (index = category), for confidence pruning.
     #[serde(default)]
     recalls: Vec<RecallStats>,
+    /// The step fraction of the pair that last coded each ARTa category (index = category; 1 when
+    /// absent): the size of the motion that earned it, recalled with it by the default policy.
+    #[serde(default)]
+    fractions: Vec<f64>,
+    /// The net descent at which the pair that last coded each ARTa category was earned.
+    #[serde(default)]
+    depths: Vec<Option<i64>>,
+}
+
+fn set_at<T: Clone>(v: &mut Vec<T>, category: usize, value: T, absent: T) {
+    if v.len() <= category {
+        v.resize(category + 1, absent);
+    }
+    v[category] = value;
 }
 
 fn twelve() -> usize {
@@ -219,10 +239,14 @@ impl Knowledge {
             net.train(&r.pattern, r.motion)?;
         }
         let pkb_categories = net.categories();
+        let (mut fractions, mut depths) = (Vec::new(), Vec::new());
         for r in &learned {
-            net.train(&r.pattern, r.motion)?;
+            if let Some(c) = net.train(&r.pattern, r.motion)?.category {
+                set_at(&mut fractions, c, r.step_fraction, 1.0);
+                set_at(&mut depths, c, r.depth_steps, None);
+            }
         }
-        Ok(Knowledge { pkb, learned, net, pkb_categories, recalls: Vec::new() })
+        Ok(Knowledge { pkb, learned, net, pkb_categories, recalls: Vec::new(), fractions, depths })
     }
 
     /// The same pairs with a freshly trained network.
@@ -244,11 +268,36 @@ impl Knowledge {
         motion: PrimitiveMotion,
         provenance: Provenance,
     ) -> Result<Trained, KnowledgeError> {
+        self.learn_sized(pattern, motion, 1.0, None, provenance)
+    }
+
+    /// [`Knowledge::learn`] for a motion made at `step_fraction` of the primitive step, at net
+    /// descent `depth_steps`: both are kept with the pair and with the ARTa category that coded it.
+    pub fn learn_sized(
+        &mut self,
+        pattern: Pattern,
+        motion: PrimitiveMotion,
+        step_fraction: f64,
+        depth_steps: Option<i64>,
+        provenance: Provenance,
+    ) -> Result<Trained, KnowledgeError> {
         let t = self.net.train(&pattern, motion)?;
-        if t.category.is_some() {
-            self.learned.push(PatternRecord { pattern, motion, provenance });
+        if let Some(c) = t.category {
+            set_at(&mut self.fractions, c, step_fraction, 1.0);
+            set_at(&mut self.depths, c, depth_steps, None);
+            self.learned.push(PatternRecord { pattern, motion, step_fraction, depth_steps, provenance });
         }
         Ok(t)
+    }
+
+    /// The net descent at which ARTa category `category`'s pair was earned (`None` for the PKB).
+    pub fn depth_steps(&self, category: usize) -> Option<i64> {
+        self.depths.get(category).copied().flatten()
+    }
+
+    /// The step fraction recalled with ARTa category `category` (1 for PKB categories).
+    pub fn step_fraction(&self, category: usize) -> f64 {
+        self.fractions.get(category).copied().unwrap_or(1.0)
     }
 
     /// Records how a recall of ARTa category `category` turned out (see [`RecallStats`]).

@@ -56,20 +56,15 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! # Known limitation
-//! On-line learning does not pay off on random offsets. The pairs learned are right (lateral
-//! motions that lifted the peg off the chamfer, learned on the chamfer only), but they are
-//! chamfer grazes: a lateral component of 1-2 N next to 2-5 N of chamfer fz, which every other
-//! chamfer or wall contact shares and the Z- (free-space) point does not. In the L1 geometry of
-//! Fuzzy ART they then capture small bore-wall contacts (which the PKB alone answers Z-) and
-//! chamfer contacts of the opposite lateral sign; with 0.5 mm steps against 0.1 mm clearance the
-//! controller steps between walls until the step budget. With `rho_a_bar = 0.2` the pairs grow
-//! the PKB categories' boxes (no new category is committed); at `rho_a_bar = 0.999` they stay
-//! points and still capture, less often. `blindfold campaign --protocol random --insertions 30`:
-//! 4/30 (seed 5) and 2/30 (seed 11) with learning on, 22/30 and 27/30 with `--learning off`;
-//! `free_space_threshold_n = 6.67` with `rho_a_bar = 0.999` brings learning on close to the PKB
-//! alone (114/150 vs 120/150 over five seeds; Table 1 stays 22/22). The PKB alone fails about a
-//! fifth of random insertions in step-quantisation limit cycles. Evidence, table and commands: `docs/EXPERIMENTS.md`.
+//! # Two profiles, one loop
+//! [`Controller::insert`] runs the policy `policy.kind` names ([`policy`]): the paper's NNC
+//! (`configs/paper.toml`, [`NncConfig::paper`]) or the default exploring controller. With the
+//! paper's rule, learning does not pay off on random offsets: the pairs learned are right where
+//! they were learned (lateral motions that lifted the peg off the chamfer), but they are chamfer
+//! grazes dominated by fz and in the L1 geometry of Fuzzy ART they capture small bore-wall
+//! contacts and chamfer contacts of the opposite lateral sign. The default keeps every learned
+//! pair a category of its own (`rho_a_bar = 0.999`), learns only corrections, and never lets the
+//! knowledge drive the arm back to where it has been. Measurements: `docs/EXPERIMENTS.md`.
 #![deny(missing_docs)]
 
 pub mod bench;

@@ -78,6 +78,8 @@ pub struct Action {
     pub category: Option<usize>,
     /// Rank of the motion in the network's ranking (0 = the network's first choice).
     pub rank: usize,
+    /// The step was refined by the policy's bisection (smaller than the network's recall says).
+    pub refined: bool,
 }
 
 impl Action {
@@ -159,9 +161,17 @@ fn select_and_learn(
     let mut pair = None;
     if verdict == Verdict::Learn {
         let provenance = Provenance::Learned { insertion: meta.index, geometry: meta.geometry, step: t.context.step };
-        let trained = knowledge.learn(t.before.pattern, motion, provenance.clone())?;
+        let fraction = t.action.step_fraction;
+        let depth = Some(t.context.net_descent);
+        let trained = knowledge.learn_sized(t.before.pattern, motion, fraction, depth, provenance.clone())?;
         if trained.category.is_some() {
-            pair = Some(PatternRecord { pattern: t.before.pattern, motion, provenance });
+            pair = Some(PatternRecord {
+                pattern: t.before.pattern,
+                motion,
+                step_fraction: fraction,
+                depth_steps: depth,
+                provenance,
+            });
         }
     }
     Ok(Learned { verdict, pair })
@@ -198,7 +208,7 @@ impl Policy for PaperNnc<'_> {
 
     fn decide(&mut self, obs: &Observation, _ctx: &StepContext) -> Result<Action, PolicyError> {
         let r = self.knowledge.predict(&obs.pattern)?;
-        Ok(Action { motion: r.motion, step_fraction: 1.0, category: Some(r.category), rank: 0 })
+        Ok(Action { motion: r.motion, step_fraction: 1.0, category: Some(r.category), rank: 0, refined: false })
     }
 
     fn learn(&mut self, t: &Transition<'_>) -> Result<Learned, PolicyError> {
@@ -264,14 +274,32 @@ impl Policy for ExploringNnc<'_> {
     fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
         let p = *self.cfg.policy();
         let kb = &*self.knowledge;
-        let ranking = kb.rank(&obs.pattern, |j| !p.prune_misleading || !kb.is_pruned(j, p.prune_min_failures));
+        // A learned category is recalled only where it could have been learned: in contact (eq. 1
+        // never learns in free space, so a free-space reading is the PKB's to answer) and within
+        // `recall_depth_window` net descent steps (the robot's own count) of the depth that earned
+        // it (0 = anywhere).
+        let free = obs.force_n < self.cfg.selection().free_space_threshold_n;
+        let near = |j: usize| match (p.recall_depth_window, kb.depth_steps(j)) {
+            _ if kb.is_pkb_category(j) => true,
+            _ if free => false,
+            (0, _) | (_, None) => true,
+            (w, Some(d)) => (d - ctx.net_descent).unsigned_abs() <= w as u64,
+        };
+        let ranking =
+            kb.rank(&obs.pattern, |j| near(j) && (!p.prune_misleading || !kb.is_pruned(j, p.prune_min_failures)));
         let mut order: Vec<(f64, usize, PrimitiveMotion)> =
             PrimitiveMotion::ALL.iter().filter_map(|&m| ranking[m.index()].map(|(t, j)| (t, j, m))).collect();
         if order.is_empty() {
             // Every category pruned or unmapped: the plain prediction (PKB categories are never
             // pruned, so this is a network without any, which predict reports as an error).
             let r = self.knowledge.predict(&obs.pattern)?;
-            return Ok(Action { motion: r.motion, step_fraction: 1.0, category: Some(r.category), rank: 0 });
+            return Ok(Action {
+                motion: r.motion,
+                step_fraction: 1.0,
+                category: Some(r.category),
+                rank: 0,
+                refined: false,
+            });
         }
         // Highest choice first; ties to the lower category, as prediction does.
         order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
@@ -284,8 +312,12 @@ impl Policy for ExploringNnc<'_> {
             if rank > 0 && in_contact && motion == PrimitiveMotion::ZMinus {
                 continue;
             }
-            let step_fraction = self.fraction(motion);
-            let action = Action { motion, step_fraction, category: Some(category), rank };
+            // The smaller of the bisection's step and the one the category was learned with.
+            let bisection = self.fraction(motion);
+            let recalled = if p.recall_step_fraction { kb.step_fraction(category) } else { 1.0 };
+            let step_fraction = bisection.min(recalled);
+            let refined = bisection < recalled;
+            let action = Action { motion, step_fraction, category: Some(category), rank, refined };
             if !p.avoid_revisits {
                 return Ok(action);
             }
@@ -307,7 +339,13 @@ impl Policy for ExploringNnc<'_> {
         match fallback {
             Some((_, action)) => Ok(action),
             // Only Z- was left, in contact: lift instead (a revisit the loop's detector counts).
-            None => Ok(Action { motion: PrimitiveMotion::ZPlus, step_fraction: 1.0, category: None, rank: order.len() }),
+            None => Ok(Action {
+                motion: PrimitiveMotion::ZPlus,
+                step_fraction: 1.0,
+                category: None,
+                rank: order.len(),
+                refined: false,
+            }),
         }
     }
 
@@ -338,14 +376,13 @@ impl Policy for ExploringNnc<'_> {
         if let (Some(j), true) = (a.category, in_contact && a.motion.is_alignment()) {
             self.knowledge.record_recall(j, t.after.force_n < t.before.force_n);
         }
-        // A refined step is the loop's bisection, not a primitive motion: recalled, the pair would
-        // be executed at full step (ARTb codes the motion, not its size), so only full steps are
-        // offered.
-        let offered = a.step_fraction == 1.0
-            && match self.cfg.policy().learn {
-                LearnRule::Eq1 => true,
-                LearnRule::Corrections => a.rank > 0,
-            };
+        // A correction is a motion the network would not have made as it was: another motion than
+        // its first choice, or its choice at a size the bisection found. The size is kept with
+        // the pair and recalled with its category.
+        let offered = match self.cfg.policy().learn {
+            LearnRule::Eq1 => true,
+            LearnRule::Corrections => a.rank > 0 || a.refined,
+        };
         select_and_learn(&self.cfg, self.knowledge, &meta, t, offered)
     }
 

@@ -40,6 +40,8 @@ pub fn sample_pkb() -> Vec<PatternRecord> {
             PatternRecord {
                 pattern: scale_pattern(&Wrench::from_components(c)),
                 motion: m,
+                step_fraction: 1.0,
+                depth_steps: None,
                 provenance: Provenance::Pkb,
             }
         })
@@ -109,6 +111,8 @@ pub fn sample_insertion(spec: &SampleInsertion, learned: &mut Vec<PatternRecord>
             learned.push(PatternRecord {
                 pattern: scale_pattern(&before),
                 motion: m,
+                step_fraction: 1.0,
+                depth_steps: None,
                 provenance: Provenance::Learned { insertion: spec.index, geometry: spec.geometry, step: s },
             });
             learned_motions.push(m);

@@ -10,6 +10,10 @@
 //! recomputed on load with the same arithmetic as in training: a loaded model is bit-identical and predicts
 //! bit-identically. Loading checks the envelope (format, version, kind) before the model, and the model's
 //! consistency (parameters valid, lengths, weights in [0, 1], map indices) after parsing.
+//!
+//! The envelope may also carry a `"metadata"` member, any JSON value, which the loaders accept and ignore: what an
+//! application stores beside the network (the Python package keeps its input scaling and class labels there), so
+//! that its files still load in every tool that reads a model.
 
 use crate::ArtmapError;
 use serde::de::{DeserializeOwned, IgnoredAny};
@@ -54,6 +58,9 @@ struct Header {
     kind: String,
     #[allow(dead_code)]
     model: IgnoredAny,
+    #[allow(dead_code)]
+    #[serde(default)]
+    metadata: Option<IgnoredAny>,
 }
 
 #[derive(Deserialize)]
@@ -66,6 +73,9 @@ struct EnvelopeIn<T> {
     #[allow(dead_code)]
     kind: String,
     model: T,
+    #[allow(dead_code)]
+    #[serde(default)]
+    metadata: Option<IgnoredAny>,
 }
 
 pub(crate) fn to_json<T: Serialize>(kind: Kind, model: &T) -> String {

@@ -145,3 +145,17 @@ fn inconsistent_models_are_rejected() {
     v["model"]["art_a"]["categories"][0]["count"] = 7.into();
     assert!(FuzzyArtmap::from_json_str(&serde_json::to_string(&v).unwrap()).is_ok());
 }
+
+#[test]
+fn an_envelope_metadata_member_is_accepted_and_ignored() {
+    // The Python package stores its input scaling and class labels beside the network; such a file must load
+    // (e.g. in `blindfold artmap predict`) into exactly the network that was saved.
+    let net = trained_simplified();
+    let s = net.to_json_string();
+    let body = s.trim_end().strip_suffix('}').unwrap();
+    let with_meta = format!("{body},\n  \"metadata\": {{\"bounds\": [[0.0, 1.0]], \"classes\": [\"in\", \"out\"]}}\n}}");
+    assert_eq!(SimplifiedArtmap::from_json_str(&with_meta).unwrap(), net);
+    // Any other unknown member is still rejected.
+    let unknown = format!("{body},\n  \"extra\": 1\n}}");
+    assert!(SimplifiedArtmap::from_json_str(&unknown).is_err());
+}

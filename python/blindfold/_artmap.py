@@ -218,7 +218,7 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
             "format": _FORMAT_TAG,
             "version": _FORMAT_VERSION,
             "estimator": type(self).__name__,
-            "params": {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.get_params().items()},
+            "params": {k: _jsonable(v) for k, v in self.get_params().items()},
             "n_features_in": int(self.n_features_in_),
             "low": [float(v) for v in self.low_],
             "high": [float(v) for v in self.high_],
@@ -229,8 +229,6 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
         }
         if hasattr(self, "feature_names_in_"):
             meta["feature_names_in"] = [str(v) for v in self.feature_names_in_]
-        if isinstance(meta["params"].get("bounds"), np.ndarray):
-            meta["params"]["bounds"] = meta["params"]["bounds"].tolist()
         try:
             return json.dumps(meta)
         except (TypeError, ValueError) as e:
@@ -289,6 +287,17 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
         if isinstance(state.get("model_"), str):
             state["model_"] = self._native_class().from_json(state["model_"])[0]
         self.__dict__.update(state)
+
+
+def _jsonable(v):
+    """Parameters as JSON values (arrays and tuples as lists, numpy scalars as Python numbers)."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (tuple, list)):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
 
 
 def _key(label):

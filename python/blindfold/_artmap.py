@@ -84,6 +84,9 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
             raise ValueError(f"epochs = {self.epochs!r} must be an integer >= 1")
         if self.out_of_bounds not in ("error", "clip"):
             raise ValueError(f"out_of_bounds = {self.out_of_bounds!r}: expected 'error' or 'clip'")
+        n = self.n_jobs
+        if n is not None and (isinstance(n, bool) or not isinstance(n, Integral) or n == 0):
+            raise ValueError(f"n_jobs = {n!r}: expected None, a positive integer, or -1 for every core")
 
     def _bounds_for(self, X):
         d = X.shape[1]
@@ -104,7 +107,7 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
     # ---- labels -----------------------------------------------------------------------------------------------
     def _encode(self, y, first, classes):
         """Integer codes for the network, extending the label table on first sight."""
-        check_classification_targets(y)
+        _check_targets(y)
         if first:
             self._int_labels = self._kind == "simplified" and y.dtype.kind in "iu"
             self._labels = []  # labels in code order (first appearance) unless integer labels are stored as is
@@ -156,7 +159,7 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
     def fit(self, X, y):
         """Trains a new network on the rows of ``X`` and labels ``y``, in order, for ``epochs`` epochs."""
         self._check_params()
-        for attr in ("model_", "classes_", "low_", "high_"):
+        for attr in ("model_", "classes_", "low_", "high_", "feature_names_in_"):
             self.__dict__.pop(attr, None)
         return self._train(X, y, None, first=True, epochs=self.epochs, until=self.until_converged)
 
@@ -170,8 +173,28 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
             self._check_params()
         return self._train(X, y, classes, first=first, epochs=1, until=False)
 
+    def _fit_input(self, X, y, reset):
+        # Fast path as in predict: arrays already in the form validation would produce are checked here (shape) and
+        # in Rust (finite values, bounds); anything else goes through scikit-learn's validation.
+        if (type(X) is np.ndarray and X.dtype == np.float64 and X.ndim == 2 and X.flags.c_contiguous
+                and type(y) is np.ndarray and y.ndim == 1 and y.dtype.kind in "iuUS"
+                and X.shape[0] > 0 and X.shape[1] > 0 and not hasattr(self, "feature_names_in_")):
+            if X.shape[0] != y.shape[0]:
+                raise ValueError(
+                    f"Found input variables with inconsistent numbers of samples: [{X.shape[0]}, {y.shape[0]}]"
+                )
+            if reset:
+                self.n_features_in_ = X.shape[1]
+            elif X.shape[1] != self.n_features_in_:
+                raise ValueError(
+                    f"X has {X.shape[1]} features, but {type(self).__name__} is expecting {self.n_features_in_} "
+                    "features as input."
+                )
+            return X, y
+        return validate_data(self, X, y, reset=reset, dtype=np.float64, order="C", ensure_all_finite=True)
+
     def _train(self, X, y, classes, first, epochs, until):
-        X, y = validate_data(self, X, y, reset=first, dtype=np.float64, order="C", ensure_all_finite=True)
+        X, y = self._fit_input(X, y, first)
         if first:
             self.low_, self.high_ = self._bounds_for(X)
         codes = self._encode(y, first, classes)
@@ -188,11 +211,24 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
     def predict(self, X):
         """The class of every row of ``X`` (test mode: the winning category, no vigilance test, no learning)."""
         check_is_fitted(self, "model_")
-        X = validate_data(self, X, reset=False, dtype=np.float64, order="C", ensure_all_finite=True)
-        return self._decode(self._predict_codes(X))
+        return self._decode(self._predict_codes(self._predict_input(X)))
+
+    def _predict_input(self, X):
+        # Fast path for what the estimator would convert X to anyway (C-order float64, no feature names): the
+        # checks scikit-learn's validation makes then cost more than the prediction; the finite and bounds checks
+        # are made in Rust, in the same pass as the scaling.
+        if (type(X) is np.ndarray and X.dtype == np.float64 and X.ndim == 2 and X.flags.c_contiguous
+                and X.shape[0] > 0 and not hasattr(self, "feature_names_in_")):
+            if X.shape[1] != self.n_features_in_:
+                raise ValueError(
+                    f"X has {X.shape[1]} features, but {type(self).__name__} is expecting {self.n_features_in_} "
+                    "features as input."
+                )
+            return X
+        return validate_data(self, X, reset=False, dtype=np.float64, order="C", ensure_all_finite=True)
 
     def _predict_codes(self, X):
-        return self.model_.predict(X, self.low_, self.high_, self._clip)
+        return self.model_.predict(X, self.low_, self.high_, self._clip, self.n_jobs)
 
     @property
     def n_categories_(self):
@@ -289,6 +325,13 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
         self.__dict__.update(state)
 
 
+def _check_targets(y):
+    # Integer and string labels are always classes; the full check (which rejects continuous targets) costs more
+    # than training a few thousand samples, so it runs only for the other kinds.
+    if y.dtype.kind not in "iuUS":
+        check_classification_targets(y)
+
+
 def _jsonable(v):
     """Parameters as JSON values (arrays and tuples as lists, numpy scalars as Python numbers)."""
     if isinstance(v, np.ndarray):
@@ -332,6 +375,9 @@ class SimplifiedFuzzyARTMAP(_ARTMAPBase):
         feature, fixes them ((0, 1) keeps data already in [0, 1] unchanged, as ``blindfold artmap fit`` does).
     out_of_bounds : {"error", "clip"}, default "error"
         What a value outside the bounds at predict (or in ``partial_fit``) does.
+    n_jobs : int or None, default None
+        Threads for ``predict`` on large batches (None: 1, -1: every core); the predictions do not depend on it.
+        Training is sequential by nature (each input sees what the previous ones learned).
 
     Labels: any hashable labels (saving needs str, int, float or bool). Integer labels are stored in the model
     as they are, so ``blindfold artmap predict`` prints them; other labels are stored as their index in order
@@ -352,6 +398,7 @@ class SimplifiedFuzzyARTMAP(_ARTMAPBase):
         until_converged=False,
         bounds=None,
         out_of_bounds="error",
+        n_jobs=None,
     ):
         self.rho_a_bar = rho_a_bar
         self.alpha = alpha
@@ -363,6 +410,7 @@ class SimplifiedFuzzyARTMAP(_ARTMAPBase):
         self.until_converged = until_converged
         self.bounds = bounds
         self.out_of_bounds = out_of_bounds
+        self.n_jobs = n_jobs
 
     @staticmethod
     def _native_class():
@@ -426,6 +474,7 @@ class FuzzyARTMAP(_ARTMAPBase):
         until_converged=False,
         bounds=None,
         out_of_bounds="error",
+        n_jobs=None,
     ):
         self.rho_a_bar = rho_a_bar
         self.rho_b = rho_b
@@ -439,6 +488,7 @@ class FuzzyARTMAP(_ARTMAPBase):
         self.until_converged = until_converged
         self.bounds = bounds
         self.out_of_bounds = out_of_bounds
+        self.n_jobs = n_jobs
 
     def _check_params(self):
         super()._check_params()
@@ -454,8 +504,8 @@ class FuzzyARTMAP(_ARTMAPBase):
     def _train(self, X, y, classes, first, epochs, until):
         if first:
             # The number of classes fixes ARTb's dimension: all of them are known now.
-            X, y = validate_data(self, X, y, reset=True, dtype=np.float64, order="C", ensure_all_finite=True)
-            check_classification_targets(y)
+            X, y = self._fit_input(X, y, True)
+            _check_targets(y)
             known = np.unique(y) if classes is None else np.unique(np.concatenate([np.unique(y), np.asarray(classes)]))
             self._pending_classes = known
         super()._train(X, y, classes, first, epochs, until)
@@ -473,7 +523,7 @@ class FuzzyARTMAP(_ARTMAPBase):
         )
 
     def _encode(self, y, first, classes):
-        check_classification_targets(y)
+        _check_targets(y)
         if first:
             self._int_labels = False
             self._labels, self._index = [], {}
@@ -492,7 +542,7 @@ class FuzzyARTMAP(_ARTMAPBase):
         return table[inverse.reshape(-1)]
 
     def _predict_codes(self, X):
-        art_b = self.model_.predict(X, self.low_, self.high_, self._clip)
+        art_b = self.model_.predict(X, self.low_, self.high_, self._clip, self.n_jobs)
         return self._class_of_art_b()[art_b]
 
     def _class_of_art_b(self):

@@ -16,13 +16,14 @@
 
 use crate::value_error;
 use fuzzy_artmap::{
-    BatchReport, Epochs, FuzzyArtParams, FuzzyArtmap, FuzzyArtmapParams, MatchTracking, OverflowPolicy,
+    ArtmapError, BatchReport, Epochs, FuzzyArtParams, FuzzyArtmap, FuzzyArtmapParams, MatchTracking, OverflowPolicy,
     PredictedCategory, SearchRule, SimplifiedArtmap, SimplifiedArtmapParams,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::borrow::Cow;
 
 /// Per-feature bounds of the input scaling.
 struct Bounds<'a> {
@@ -54,28 +55,107 @@ fn scale(x: &[f64], dim: usize, b: &Bounds<'_>) -> Result<Vec<f64>, String> {
     if b.low.len() != dim {
         return Err(format!("X has {dim} features, but the model was fitted with {}", b.low.len()));
     }
+    // One pass, row by row, the bounds zipped in (no index arithmetic per value); the error is located after.
     let mut out = Vec::with_capacity(x.len());
-    for (i, &v) in x.iter().enumerate() {
-        let j = i % dim;
-        let (l, h) = (b.low[j], b.high[j]);
-        if !v.is_finite() {
-            return Err(format!("X[{}, {j}] = {v} is not finite (NaN and infinity are not valid inputs)", i / dim));
-        }
-        let v = if v < l || v > h {
-            if !b.clip {
-                return Err(format!(
-                    "X[{}, {j}] = {v} is outside the bounds [{l}, {h}] of feature {j} learned in fit: give wider \
-                     `bounds`, or out_of_bounds=\"clip\" to clip such values",
-                    i / dim
-                ));
+    let mut bad = None;
+    for (i, row) in x.chunks_exact(dim).enumerate() {
+        for (j, ((&v, &l), &h)) in row.iter().zip(b.low).zip(b.high).enumerate() {
+            let inside = v >= l && v <= h; // false for NaN
+            if !inside && (b.clip && v.is_finite()) {
+                out.push(if h > l { (v.clamp(l, h) - l) / (h - l) } else { 0.0 });
+                continue;
             }
-            v.clamp(l, h)
-        } else {
-            v
-        };
-        out.push(if h > l { (v - l) / (h - l) } else { 0.0 });
+            if !inside {
+                bad = Some((i, j, v, l, h));
+                break;
+            }
+            out.push(if h > l { (v - l) / (h - l) } else { 0.0 });
+        }
+        if bad.is_some() {
+            break;
+        }
     }
-    Ok(out)
+    match bad {
+        None => Ok(out),
+        Some((i, j, v, _, _)) if !v.is_finite() => {
+            Err(format!("X[{i}, {j}] = {v} is not finite (NaN and infinity are not valid inputs)"))
+        }
+        Some((i, j, v, l, h)) => Err(format!(
+            "X[{i}, {j}] = {v} is outside the bounds [{l}, {h}] of feature {j} learned in fit: give wider `bounds`, \
+             or out_of_bounds=\"clip\" to clip such values"
+        )),
+    }
+}
+
+/// The scaled input: `x` itself when the bounds are `[0, 1]` for every feature and nothing is clipped (the identity,
+/// so no copy; the library then checks every value), else a scaled copy.
+fn scaled<'x>(x: &'x [f64], dim: usize, b: &Bounds<'_>) -> Result<Cow<'x, [f64]>, String> {
+    if b.low.len() == dim && !b.clip && b.low.iter().all(|&l| l == 0.0) && b.high.iter().all(|&h| h == 1.0) {
+        Ok(Cow::Borrowed(x))
+    } else {
+        scale(x, dim, b).map(Cow::Owned)
+    }
+}
+
+/// A library error on row-major input, with the row and column it names (rows counted from `first_row`).
+fn located(e: ArtmapError, dim: usize, first_row: usize) -> String {
+    match e {
+        ArtmapError::NonFinite { index, value, .. } => format!(
+            "X[{}, {}] = {value} is not finite (NaN and infinity are not valid inputs)",
+            first_row + index / dim,
+            index % dim
+        ),
+        ArtmapError::OutOfRange { index, value, .. } => format!(
+            "X[{}, {}] = {value} is outside the bounds [0, 1] of feature {} learned in fit: give wider `bounds`, \
+             or out_of_bounds=\"clip\" to clip such values",
+            first_row + index / dim,
+            index % dim,
+            index % dim
+        ),
+        e => e.to_string(),
+    }
+}
+
+/// Runs `f(first_row, rows_of_x, rows_of_out)` on up to `threads` contiguous blocks of rows at once; the first
+/// error in row order wins. Each row's result does not depend on the others, so the split changes nothing but the
+/// time.
+fn by_blocks<T: Send>(
+    x: &[f64],
+    dim: usize,
+    out: &mut [T],
+    threads: usize,
+    f: impl Fn(&[f64], &mut [T]) -> Result<(), ArtmapError> + Sync,
+) -> Result<(), String> {
+    // Below a few thousand rows a thread costs more than it saves.
+    let threads = threads.clamp(1, (out.len() / 2048).max(1));
+    if threads == 1 {
+        return f(x, out).map_err(|e| located(e, dim, 0));
+    }
+    let per = out.len().div_ceil(threads);
+    let results: Vec<Result<(), String>> = std::thread::scope(|s| {
+        let handles: Vec<_> = out
+            .chunks_mut(per)
+            .zip(x.chunks(per * dim))
+            .enumerate()
+            .map(|(k, (o, xs))| {
+                let f = &f;
+                s.spawn(move || f(xs, o).map_err(|e| located(e, dim, k * per)))
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err("a prediction thread panicked".into()))).collect()
+    });
+    results.into_iter().collect()
+}
+
+/// Worker threads for `n_jobs` (scikit-learn's convention: 1 for `None`, every core for -1, `cores + 1 + n` below).
+fn threads(n_jobs: Option<i64>) -> PyResult<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as i64;
+    match n_jobs {
+        None => Ok(1),
+        Some(0) => Err(value_error("n_jobs = 0: give None, a positive number, or -1 for every core")),
+        Some(n) if n > 0 => Ok(n as usize),
+        Some(n) => Ok((cores + 1 + n).max(1) as usize),
+    }
 }
 
 /// A C-order `f64` matrix as one slice, with its shape.
@@ -196,14 +276,14 @@ impl SimplifiedModel {
         let epochs = epochs(n_epochs, until_converged)?;
         let net = &mut self.net;
         let r = py.detach(|| {
-            let scaled = scale(flat, dim, &bounds)?;
+            let scaled = scaled(flat, dim, &bounds)?;
             let rows: Vec<&[f64]> = scaled.chunks_exact(dim).collect();
-            net.train_batch(&rows, labels, epochs).map_err(|e| e.to_string())
+            net.train_batch(&rows, labels, epochs).map_err(|e| located(e, dim, 0))
         });
         report(py, &r.map_err(value_error)?)
     }
 
-    /// The label of every row of `x`.
+    /// The label of every row of `x`, on `n_jobs` threads (see [`threads`]).
     fn predict<'py>(
         &self,
         py: Python<'py>,
@@ -211,14 +291,16 @@ impl SimplifiedModel {
         low: PyReadonlyArray1<'py, f64>,
         high: PyReadonlyArray1<'py, f64>,
         clip: bool,
+        n_jobs: Option<i64>,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
         let (flat, rows, dim) = matrix(&x)?;
         let bounds = Bounds::new(&low, &high, clip)?;
+        let threads = threads(n_jobs)?;
         let net = &self.net;
         let out = py.detach(|| {
-            let scaled = scale(flat, dim, &bounds)?;
+            let scaled = scaled(flat, dim, &bounds)?;
             let mut out = vec![0i64; rows];
-            net.predict_batch(&scaled, &mut out).map_err(|e| e.to_string())?;
+            by_blocks(&scaled, dim, &mut out, threads, |x, o| net.predict_batch(x, o))?;
             Ok::<_, String>(out)
         });
         Ok(out.map_err(value_error)?.into_pyarray(py))
@@ -350,10 +432,10 @@ impl FullModel {
         let epochs = epochs(n_epochs, until_converged)?;
         let net = &mut self.net;
         let r = py.detach(|| {
-            let scaled = scale(flat, dim, &bounds)?;
+            let scaled = scaled(flat, dim, &bounds)?;
             let a: Vec<&[f64]> = scaled.chunks_exact(dim).collect();
             let b: Vec<&[f64]> = onehot.chunks_exact(k).collect();
-            net.train_batch(&a, &b, epochs).map_err(|e| e.to_string())
+            net.train_batch(&a, &b, epochs).map_err(|e| located(e, dim, 0))
         });
         report(py, &r.map_err(value_error)?)
     }
@@ -374,7 +456,7 @@ impl FullModel {
         classes.into_pyarray(py)
     }
 
-    /// The ARTb category predicted for every row of `x`.
+    /// The ARTb category predicted for every row of `x`, on `n_jobs` threads.
     fn predict<'py>(
         &self,
         py: Python<'py>,
@@ -382,15 +464,17 @@ impl FullModel {
         low: PyReadonlyArray1<'py, f64>,
         high: PyReadonlyArray1<'py, f64>,
         clip: bool,
+        n_jobs: Option<i64>,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
         let (flat, rows, dim) = matrix(&x)?;
         let bounds = Bounds::new(&low, &high, clip)?;
+        let threads = threads(n_jobs)?;
         let net = &self.net;
         let out = py.detach(|| {
-            let scaled = scale(flat, dim, &bounds)?;
+            let scaled = scaled(flat, dim, &bounds)?;
             let empty = PredictedCategory { art_a_category: 0, art_b_category: 0, choice: 0.0 };
             let mut out = vec![empty; rows];
-            net.predict_category_batch(&scaled, &mut out).map_err(|e| e.to_string())?;
+            by_blocks(&scaled, dim, &mut out, threads, |x, o| net.predict_category_batch(x, o))?;
             Ok::<_, String>(out.iter().map(|p| p.art_b_category as i64).collect::<Vec<i64>>())
         });
         Ok(out.map_err(value_error)?.into_pyarray(py))

@@ -9,10 +9,12 @@
 //! `low = 0, high = 1` the scaling is the identity, bit for bit, so a model fitted on data already in `[0, 1]` is
 //! the model `blindfold artmap fit` makes from the same rows.
 //!
-//! # Copies
+//! # Copies and threads
 //! The array is read in place (C order, `f64`: the Python side converts once if needed) and scaled into one
-//! buffer; rows are slices of that buffer, and predictions are written into one vector that becomes the returned
-//! numpy array without a copy. The GIL is released while the network trains or predicts.
+//! buffer, or used as it is when the bounds are `[0, 1]` (the identity); rows are slices of it, and predictions are
+//! written into one vector that becomes the returned numpy array without a copy. The GIL is released while the
+//! network trains or predicts. Prediction can split the rows into blocks on `n_jobs` threads: each row's answer
+//! depends only on the network, so the result is the same.
 
 use crate::value_error;
 use fuzzy_artmap::{
@@ -425,7 +427,9 @@ impl FullModel {
         let mut onehot = vec![0.0; rows * k];
         for (i, &c) in codes.iter().enumerate() {
             let c = usize::try_from(c).ok().filter(|&c| c < k).ok_or_else(|| {
-                value_error(format!("class index {c} at row {i} is outside 0..{k} (the classes given to the first fit)"))
+                value_error(format!(
+                    "class index {c} at row {i} is outside 0..{k} (the classes given to the first fit)"
+                ))
             })?;
             onehot[i * k + c] = 1.0;
         }

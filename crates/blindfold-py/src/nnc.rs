@@ -8,8 +8,8 @@
 //! `blindfold insert` makes.
 
 use crate::value_error;
-use blindfold_core::{Geometry, PrimitiveMotion};
 use blindfold_core::record::Provenance;
+use blindfold_core::{Geometry, PrimitiveMotion};
 use blindfold_nnc::pattern::Pattern;
 use blindfold_nnc::selection::{self, Verdict};
 use blindfold_nnc::{Knowledge, NncConfig, Pkb, Scaling};
@@ -79,7 +79,15 @@ impl NncPolicy {
         };
         pkb.check_scaling(cfg.sensor(), origin).map_err(value_error)?;
         let knowledge = Knowledge::from_pkb(&pkb, cfg.network()).map_err(value_error)?;
-        Ok(NncPolicy { scaling: Scaling::new(cfg.sensor()), cfg, knowledge, learning, episode: 0, step: 0, geometry: Geometry::Circular })
+        Ok(NncPolicy {
+            scaling: Scaling::new(cfg.sensor()),
+            cfg,
+            knowledge,
+            learning,
+            episode: 0,
+            step: 0,
+            geometry: Geometry::Circular,
+        })
     }
 
     /// The motion (index in PKB order) the network predicts for a pattern.
@@ -116,11 +124,7 @@ impl NncPolicy {
         if selection::classify(self.cfg.selection(), fb, fa, motion, self.learning) != Verdict::Learn {
             return Ok(false);
         }
-        let provenance = Provenance::Learned {
-            insertion: self.episode.max(1),
-            geometry: self.geometry,
-            step,
-        };
+        let provenance = Provenance::Learned { insertion: self.episode.max(1), geometry: self.geometry, step };
         let t = self.knowledge.learn(before, motion, provenance).map_err(value_error)?;
         Ok(t.category.is_some())
     }

@@ -153,7 +153,8 @@ fn an_envelope_metadata_member_is_accepted_and_ignored() {
     let net = trained_simplified();
     let s = net.to_json_string();
     let body = s.trim_end().strip_suffix('}').unwrap();
-    let with_meta = format!("{body},\n  \"metadata\": {{\"bounds\": [[0.0, 1.0]], \"classes\": [\"in\", \"out\"]}}\n}}");
+    let with_meta =
+        format!("{body},\n  \"metadata\": {{\"bounds\": [[0.0, 1.0]], \"classes\": [\"in\", \"out\"]}}\n}}");
     assert_eq!(SimplifiedArtmap::from_json_str(&with_meta).unwrap(), net);
     // Any other unknown member is still rejected.
     let unknown = format!("{body},\n  \"extra\": 1\n}}");

@@ -51,10 +51,9 @@ class Nnc:
 
     def __init__(self, profile="default", pkb=None, learning=True, config=None):
         toml = config if config is not None else profile_config(profile)
-        if pkb is not None and not isinstance(pkb, str) or (isinstance(pkb, str) and not pkb.lstrip().startswith("{")):
-            if pkb is not None:
-                with open(os.fspath(pkb), encoding="utf-8") as f:
-                    pkb = f.read()
+        if pkb is not None and not (isinstance(pkb, str) and pkb.lstrip().startswith("{")):
+            with open(os.fspath(pkb), encoding="utf-8") as f:  # a path; JSON text is passed as it is
+                pkb = f.read()
         self.profile = profile
         self._policy = _native.NncPolicy(toml, pkb, bool(learning))
 

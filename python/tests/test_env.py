@@ -127,6 +127,12 @@ def test_learn_from_patterns_alone_matches_learn_with_the_readings_forces():
     assert a1 == a2
 
 
+def test_pkb_from_a_file_or_text(repo):
+    path = repo / "data" / "pkb.json"
+    for pkb in (path, str(path), path.read_text()):
+        assert Nnc(pkb=pkb).categories == Nnc().categories
+
+
 def test_profiles():
     assert blindfold.PROFILES == ("default", "paper")
     for p in blindfold.PROFILES:

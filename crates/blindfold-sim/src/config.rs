@@ -247,6 +247,22 @@ impl Default for SamplingConfig {
     }
 }
 
+impl SamplingConfig {
+    /// This sampling made `factor` times denser along every direction (rim, rings, points per
+    /// ring, edges; the face spacing divided by it), for studies of cost and accuracy against
+    /// sampling density. Counts are rounded down and kept at their validated minima.
+    pub fn scaled(&self, factor: f64) -> SamplingConfig {
+        let n = |v: usize, min: usize| ((v as f64 * factor) as usize).max(min);
+        SamplingConfig {
+            rim_points: n(self.rim_points, 8),
+            wall_rings: n(self.wall_rings, 1),
+            wall_points_per_ring: n(self.wall_points_per_ring, 8),
+            face_spacing_m: self.face_spacing_m / factor,
+            edge_points: n(self.edge_points, 8),
+        }
+    }
+}
+
 impl Default for RobotConfig {
     fn default() -> Self {
         RobotConfig {

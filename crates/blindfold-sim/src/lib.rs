@@ -68,6 +68,7 @@ pub mod contact;
 pub mod equilibrium;
 pub mod hole;
 pub mod peg;
+pub mod replay;
 pub mod shape;
 
 pub use cell::{ContactSummary, MAX_SWEEP_POINTS, Pose, ProbeResult, SimCell, SimError, SolverStats, SweepPoint};

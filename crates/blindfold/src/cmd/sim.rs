@@ -1,5 +1,6 @@
 //! `blindfold sim`: look at the simulator's force field. Thin glue over `blindfold_sim`:
-//! `probe` one pose, `sweep` a grid of lateral offsets to CSV.
+//! `probe` one pose, `sweep` a grid of lateral offsets to CSV, `bench` the simulator on the
+//! motions of recorded campaigns.
 //!
 //! Poses are given the way robot people write them: millimetres and degrees, relative to the hole
 //! centre on the top face (z up, so a tip 2 mm inside the hole has z = -2). Readings are noise-free
@@ -18,6 +19,28 @@ pub enum SimCommand {
     Probe(ProbeArgs),
     /// Write a CSV of the wrench over a grid of lateral offsets at one depth.
     Sweep(SweepArgs),
+    /// Time the simulator on recorded campaigns (Table 1 and a seeded random protocol, replayed
+    /// motion by motion): motions per second on one core and the cost per contact state.
+    Bench(BenchArgs),
+}
+
+/// Arguments of `blindfold sim bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Timed passes over the recorded set (after one warm-up pass); the medians are reported.
+    #[arg(long, default_value_t = 5)]
+    pub passes: usize,
+    /// Replay only the sequences whose label starts with this (`table1`, `random9`, `table1-3`).
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Also replay at these sampling densities relative to the default (e.g. `0.5,2,4`): the
+    /// cost against the number of samples.
+    #[arg(long, value_delimiter = ',')]
+    pub density: Vec<f64>,
+    /// Simulator configuration (TOML, `blindfold_sim::SimConfig`); the campaigns' defaults when
+    /// absent.
+    #[arg(long = "sim-config", value_name = "FILE.toml")]
+    pub sim_config: Option<PathBuf>,
 }
 
 /// Arguments of `blindfold sim probe`.
@@ -114,7 +137,55 @@ pub fn run(cmd: SimCommand) -> anyhow::Result<()> {
     match cmd {
         SimCommand::Probe(a) => probe(a),
         SimCommand::Sweep(a) => sweep(a),
+        SimCommand::Bench(a) => bench(a),
     }
+}
+
+fn bench(a: BenchArgs) -> anyhow::Result<()> {
+    use blindfold_sim::replay;
+    // The campaigns ran with the sensor's noise: keep it (it costs a few draws per read).
+    let base = config(&a.sim_config, true)?;
+    let sequences: Vec<_> =
+        replay::recorded().into_iter().filter(|s| a.only.as_deref().is_none_or(|p| s.label.starts_with(p))).collect();
+    anyhow::ensure!(!sequences.is_empty(), "no recorded sequence is labelled {:?}", a.only.unwrap_or_default());
+    let r = replay::bench(&base, &sequences, a.passes)?;
+    println!(
+        "replay of {} insertions, {} motions, {} passes (medians; one core)",
+        sequences.len(),
+        r.motions,
+        r.passes
+    );
+    println!(
+        "  {:.0} motions/s ({:.0} with trial set-ups); per motion p50 {:.1} us, p90 {:.1} us, p99 {:.1} us",
+        r.motions_per_s, r.motions_per_s_with_setup, r.p50_us, r.p90_us, r.p99_us
+    );
+    println!("  {:<10} {:>8} {:>10} {:>10} {:>7}", "state", "motions", "p50 us", "p90 us", "time");
+    for s in &r.per_state {
+        let name = serde_json::to_value(s.state)?.as_str().unwrap_or("?").to_string();
+        println!("  {name:<10} {:>8} {:>10.1} {:>10.1} {:>6.1}%", s.motions, s.p50_us, s.p90_us, 100.0 * s.share);
+    }
+    let failed: Vec<_> = r.per_insertion.iter().filter(|i| i.outcome != "inserted").collect();
+    if !failed.is_empty() {
+        let worst = failed.iter().map(|i| i.p50_ms).fold(0.0, f64::max);
+        let names: Vec<String> = failed.iter().map(|i| format!("{} {:.1} ms", i.label, i.p50_ms)).collect();
+        println!(
+            "  failed insertions ({} motions each at most): worst {worst:.1} ms [{}]",
+            failed.iter().map(|i| i.motions).max().unwrap_or(0),
+            names.join(", ")
+        );
+    }
+    for factor in a.density {
+        anyhow::ensure!(factor.is_finite() && factor > 0.0, "--density {factor}: must be > 0");
+        let config = SimConfig { sampling: base.sampling.scaled(factor), ..base.clone() };
+        let peg = blindfold_sim::peg::Peg::new(Geometry::Circular, &config.parts, &config.sampling);
+        let samples = peg.points.len() + config.sampling.edge_points;
+        let r = replay::bench(&config, &sequences, a.passes)?;
+        println!(
+            "  density x{factor}: {samples} samples (circular peg), {:.0} motions/s, per motion p50 {:.1} us",
+            r.motions_per_s, r.p50_us
+        );
+    }
+    Ok(())
 }
 
 fn probe(a: ProbeArgs) -> anyhow::Result<()> {

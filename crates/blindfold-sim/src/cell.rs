@@ -330,7 +330,7 @@ impl SimCell {
     /// continuation: free-space motions need no sub-steps).
     fn near_block(&self, pose: &BodyPose) -> bool {
         let r = pose.rotation();
-        let lowest = pose.t.z - self.model().peg.shape().bounding_radius() * r[(2, 0)].hypot(r[(2, 1)]);
+        let lowest = pose.t.z - self.model().peg.bounding_radius() * r[(2, 0)].hypot(r[(2, 1)]);
         lowest < 1e-3
     }
 
@@ -530,7 +530,7 @@ impl SimCell {
         self.begin_trial(&TrialSetup { geometry: self.geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed })?;
         let goal = pose.to_body();
         let r = goal.rotation();
-        let reach = self.model().peg.shape().bounding_radius() * r[(2, 0)].hypot(r[(2, 1)]);
+        let reach = self.model().peg.bounding_radius() * r[(2, 0)].hypot(r[(2, 1)]);
         let start_z = goal.t.z.max(reach + self.config.robot.start_height_m);
         let start = BodyPose { t: Vector3::new(goal.t.x, goal.t.y, start_z), q: goal.q };
         self.commanded = start;

@@ -166,7 +166,7 @@ impl ContactModel {
         let edges: Vec<Vector3<f64>> =
             boundary_loop(hole.shape(), level, edge_points).into_iter().map(|p| Vector3::new(p[0], p[1], z)).collect();
         let edge_class = vec![if hole.chamfer_width_m() > 0.0 { Class::Wall } else { Class::TopFace }; edges.len()];
-        let bound_r = peg.shape().bounding_radius();
+        let bound_r = peg.bounding_radius();
         ContactModel { hole, peg, edges, edge_class, k, kt: k * tangential_ratio, mu, bound_r, grow_m }
     }
 

@@ -33,6 +33,9 @@ pub struct Peg {
     pub length_m: f64,
     /// Cross-section area, m^2.
     pub area_m2: f64,
+    /// The cross-section's bounding radius, m: cached, since `distance` needs it for every edge
+    /// sample of every evaluation and a rectangle's is a `hypot`.
+    bound_r: f64,
 }
 
 /// The cross-section of `geometry` grown by `grow_m` (0 for the peg, half the clearance for the
@@ -98,12 +101,19 @@ impl Peg {
             }
         }
         levels.push((first_face, points.len(), 0.0));
-        Peg { shape, points, sites, levels, length_m: parts.peg_length_m, area_m2 }
+        let bound_r = shape.bounding_radius();
+        Peg { shape, points, sites, levels, length_m: parts.peg_length_m, area_m2, bound_r }
     }
 
     /// The cross-section.
     pub fn shape(&self) -> &dyn Shape2d {
         &self.shape
+    }
+
+    /// Radius of a circle about the axis that contains the cross-section, m.
+    #[inline]
+    pub fn bounding_radius(&self) -> f64 {
+        self.bound_r
     }
 
     /// Exact signed distance from `q` (peg frame) to the peg prism and its unit gradient (peg
@@ -113,7 +123,7 @@ impl Peg {
     /// continuously as a point moves around the peg's rim, which the solver needs.
     #[inline]
     pub fn distance(&self, q: [f64; 3], cutoff_m: f64) -> Option<(f64, [f64; 3])> {
-        let r = self.shape.bounding_radius() + cutoff_m;
+        let r = self.bound_r + cutoff_m;
         if q[2] <= -cutoff_m || q[2] >= self.length_m + cutoff_m || q[0] * q[0] + q[1] * q[1] >= r * r {
             return None;
         }

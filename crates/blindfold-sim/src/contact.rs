@@ -299,7 +299,16 @@ impl ContactModel {
 
     /// Contact wrench about the tip, tangent stiffness and energy at `pose` (see
     /// [`ContactModel::for_each`] for `implicit`; the energy is only meaningful without it).
-    pub fn evaluate(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory, implicit: bool) -> Evaluation {
+    /// Without `with_stiffness` the stiffness is left zero: a line-search trial that is rejected
+    /// needs only the wrench and energy, and the stiffness is a third of an evaluation's work.
+    pub fn evaluate(
+        &self,
+        pose: &BodyPose,
+        prev: &BodyPose,
+        memory: &Memory,
+        implicit: bool,
+        with_stiffness: bool,
+    ) -> Evaluation {
         let mut ev = Evaluation {
             force: Vector3::zeros(),
             moment: Vector3::zeros(),
@@ -316,6 +325,10 @@ impl ContactModel {
             ev.force += f;
             ev.moment += lever.cross(&f);
             ev.energy_j += s.energy_j;
+            ev.active += 1;
+            if !with_stiffness {
+                return;
+            }
             let n = s.normal;
             let nn = n * n.transpose();
             // Tangent K_p = -df/dp (the depth falls as the point moves along n): the normal
@@ -333,7 +346,6 @@ impl ContactModel {
                 nn * k
             };
             add_point_stiffness(&mut ev.stiffness, &kp, &lever);
-            ev.active += 1;
         });
         ev
     }

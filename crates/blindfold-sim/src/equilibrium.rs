@@ -64,6 +64,7 @@ impl Residual {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn residual(
     model: &ContactModel,
     holder: &Holder,
@@ -72,8 +73,9 @@ pub(crate) fn residual(
     prev: &BodyPose,
     memory: &Memory,
     implicit: bool,
+    with_stiffness: bool,
 ) -> Residual {
-    let ev = model.evaluate(pose, prev, memory, implicit);
+    let ev = model.evaluate(pose, prev, memory, implicit, with_stiffness);
     let axis = pose.rotation().column(2).into_owned();
     let lever_c = axis * holder.centre_m;
     let centre = pose.t + lever_c;
@@ -87,6 +89,10 @@ pub(crate) fn residual(
     let moment = ev.moment + lever_c.cross(&f_spring) + m_spring + lever_g.cross(&f_gravity);
     let contact_stiffness = ev.stiffness;
     let mut stiffness = ev.stiffness;
+    if !with_stiffness {
+        let energy_j = residual_energy(holder, pose, cmd, &centre_cmd, &centre, &lever_g, ev.energy_j);
+        return Residual { force, moment, stiffness, contact_stiffness, energy_j };
+    }
     add_point_stiffness(&mut stiffness, &Matrix3::from_diagonal(&holder.k_lin), &lever_c);
     // Geometric term: the spring force's lever turns with the peg, d(l x f)/dphi = [f]x [l]x.
     let geometric = -(skew(&f_spring) * skew(&lever_c));
@@ -98,13 +104,27 @@ pub(crate) fn residual(
     for i in 0..3 {
         stiffness[(i + 3, i + 3)] += holder.k_rot[i];
     }
+    let energy_j = residual_energy(holder, pose, cmd, &centre_cmd, &centre, &lever_g, ev.energy_j);
+    Residual { force, moment, stiffness, contact_stiffness, energy_j }
+}
+
+/// Total potential energy: the holder's springs, gravity and the contacts' `contact_j`.
+#[inline]
+fn residual_energy(
+    holder: &Holder,
+    pose: &BodyPose,
+    cmd: &BodyPose,
+    centre_cmd: &Vector3<f64>,
+    centre: &Vector3<f64>,
+    lever_g: &Vector3<f64>,
+    contact_j: f64,
+) -> f64 {
     let d_c = centre_cmd - centre;
     let phi = (cmd.q * pose.q.inverse()).scaled_axis();
-    let energy_j = 0.5 * d_c.dot(&holder.k_lin.component_mul(&d_c))
+    0.5 * d_c.dot(&holder.k_lin.component_mul(&d_c))
         + 0.5 * phi.dot(&holder.k_rot.component_mul(&phi))
         + holder.weight_n * (pose.t.z + lever_g.z)
-        + ev.energy_j;
-    Residual { force, moment, stiffness, contact_stiffness, energy_j }
+        + contact_j
 }
 
 /// Applies the twist `(dt, dphi)` (world frame, rotation about the tip) to `pose`.
@@ -143,7 +163,7 @@ pub(crate) fn solve(
     tolerance_n: f64,
 ) -> Solved {
     let mut pose = *start;
-    let mut res = residual(model, holder, &pose, cmd, prev, memory, implicit);
+    let mut res = residual(model, holder, &pose, cmd, prev, memory, implicit, true);
     // Contact stiffness met by a rejected full step: added to the next tangent so Newton sees a
     // contact that its step would activate (a stiff penalty spring it does not yet touch), instead
     // of proposing the same overlong step again and crawling towards the contact.
@@ -179,13 +199,16 @@ pub(crate) fn solve(
         lookahead = Matrix6::zeros();
         for k in 0..30 {
             let trial = apply_twist(&pose, &step, alpha);
-            let r = residual(model, holder, &trial, cmd, prev, memory, implicit);
+            // The full step's stiffness may become the lookahead; a shorter trial's is only
+            // needed if it is accepted, and is computed then (the same numbers: bit-identical).
+            let r = residual(model, holder, &trial, cmd, prev, memory, implicit, k == 0);
             let ok = if by_energy {
                 r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0)
             } else {
                 r.merit() < (1.0 - 1e-4 * alpha) * merit0
             };
             if r.energy_j.is_finite() && ok {
+                let r = if k == 0 { r } else { residual(model, holder, &trial, cmd, prev, memory, implicit, true) };
                 accepted = Some((trial, r));
                 break;
             }

@@ -234,6 +234,10 @@ impl ContactModel {
                     continue;
                 }
                 let p = t + r * qv;
+                // Nine samples in ten are here, inside the hole clear of the wall.
+                if self.hole.surely_clear(p.x, p.y) {
+                    continue;
+                }
                 let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
                 let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
                 let f_n = self.k * pen.depth_m;

@@ -118,6 +118,14 @@ impl Hole {
         &self.shape
     }
 
+    /// Whether a point at `(x, y)` (hole frame, m) is surely inside the hole's cross-section, so
+    /// at any height in free space: the first test of [`Hole::penetration`], which the contact
+    /// loop makes inline for the many samples deep in the hole before paying for the call.
+    #[inline(always)]
+    pub fn surely_clear(&self, x: f64, y: f64) -> bool {
+        self.shape.surely_inside([x, y], 0.0)
+    }
+
     /// The penetration of point `p` (hole frame, m) into the block, or `None` in free space.
     ///
     /// The block's two convex edges (top face/chamfer, chamfer/wall) are rounded to the edge

@@ -122,11 +122,83 @@ pub(crate) struct Evaluation {
     pub active: usize,
 }
 
+/// Samples per chunk of the broad phase: a chunk test costs about as much as one sample's.
+const CHUNK: usize = 8;
+/// Inward shifts (multiples of the half clearance) of the offset discs tried per chunk.
+const SHIFTS: [f64; 4] = [0.0, 1.0, 4.0, 16.0];
+
+/// A run of consecutive peg samples of one level, with offsets that keep all of them clear.
+///
+/// Every sample `q` of a level at height `h` sits at `p_xy = q_xy + d0 + e` with `d0` the level
+/// centre's offset from the hole axis and `|e| <= |R - I| |q|`. For each disc `(o, rho)` here,
+/// every `q_xy + o + B(rho)` is surely inside the hole's cross-section (so in free space at any
+/// height: the chamfer only widens it), hence if `|d0 - o| + |R - I| reach < rho` no sample of
+/// the chunk can touch and the chunk is skipped without looking at its samples. In one-point
+/// contact that is every chunk but those facing the wall that is touched.
+#[derive(Debug, Clone)]
+struct Chunk {
+    first: usize,
+    end: usize,
+    /// Largest `|q_xy|` of its samples, m.
+    reach_m: f64,
+    /// Offset discs `(centre x, centre y, radius)` that keep every sample clear, m; radius
+    /// already less a 1 nm margin so the per-sample test would surely agree.
+    safe: Vec<[f64; 3]>,
+}
+
+/// The chunks of `peg`'s levels (see [`Chunk`]); per level the range of its chunks.
+fn chunks(peg: &Peg, hole: &Hole, grow_m: f64) -> (Vec<Chunk>, Vec<(usize, usize)>) {
+    let mut out = Vec::new();
+    let mut ranges = Vec::new();
+    for &(first, end, _) in &peg.levels {
+        let start = out.len();
+        let mut a = first;
+        while a < end {
+            let b = (a + CHUNK).min(end);
+            let pts: Vec<[f64; 2]> = peg.points[a..b].iter().map(|q| [q[0], q[1]]).collect();
+            let reach_m = pts.iter().map(|q| (q[0] * q[0] + q[1] * q[1]).sqrt()).fold(0.0, f64::max);
+            // The chunk's outward direction: the mean of the cross-section's normals at its samples.
+            let mut n = [0.0, 0.0];
+            for q in &pts {
+                let (_, g) = peg.shape().distance(*q);
+                n = [n[0] + g[0], n[1] + g[1]];
+            }
+            let len = (n[0] * n[0] + n[1] * n[1]).sqrt();
+            let n = if len > 0.0 { [n[0] / len, n[1] / len] } else { [1.0, 0.0] };
+            let mut safe = Vec::new();
+            for shift in SHIFTS {
+                let o = [-shift * grow_m * n[0], -shift * grow_m * n[1]];
+                let clear = |rho: f64| pts.iter().all(|q| hole.surely_clear_by([q[0] + o[0], q[1] + o[1]], rho));
+                if !clear(0.0) {
+                    continue;
+                }
+                // The largest radius that keeps every sample clear, by bisection (set-up only).
+                let (mut lo, mut hi) = (0.0, 2.0 * peg.bounding_radius());
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if clear(mid) { lo = mid } else { hi = mid }
+                }
+                let rho = lo - 1e-9;
+                if rho > 0.0 {
+                    safe.push([o[0], o[1], rho]);
+                }
+            }
+            out.push(Chunk { first: a, end: b, reach_m, safe });
+            a = b;
+        }
+        ranges.push((start, out.len()));
+    }
+    (out, ranges)
+}
+
 /// The geometry and contact law of one peg/hole pair.
 #[derive(Debug)]
 pub(crate) struct ContactModel {
     pub hole: Hole,
     pub peg: Peg,
+    /// The broad phase's chunks of peg samples, and per level of `peg.levels` its chunk range.
+    chunks: Vec<Chunk>,
+    level_chunks: Vec<(usize, usize)>,
     edges: Vec<Vector3<f64>>,
     edge_class: Vec<Class>,
     k: f64,
@@ -167,7 +239,20 @@ impl ContactModel {
             boundary_loop(hole.shape(), level, edge_points).into_iter().map(|p| Vector3::new(p[0], p[1], z)).collect();
         let edge_class = vec![if hole.chamfer_width_m() > 0.0 { Class::Wall } else { Class::TopFace }; edges.len()];
         let bound_r = peg.bounding_radius();
-        ContactModel { hole, peg, edges, edge_class, k, kt: k * tangential_ratio, mu, bound_r, grow_m }
+        let (chunks, level_chunks) = chunks(&peg, &hole, grow_m);
+        ContactModel {
+            hole,
+            peg,
+            chunks,
+            level_chunks,
+            edges,
+            edge_class,
+            k,
+            kt: k * tangential_ratio,
+            mu,
+            bound_r,
+            grow_m,
+        }
     }
 
     pub fn memory(&self) -> Memory {
@@ -218,7 +303,7 @@ impl ContactModel {
         // half clearance, so below that no sample can touch.
         let tilt = (r[(2, 0)] * r[(2, 0)] + r[(2, 1)] * r[(2, 1)]).sqrt();
         let turn = 2.0 * (0.5 * pose.q.angle()).sin();
-        for &(first, end, h) in &self.peg.levels {
+        for (&(_, _, h), &(c0, c1)) in self.peg.levels.iter().zip(&self.level_chunks) {
             let centre = t + r.column(2) * h;
             if centre.z - self.bound_r * tilt >= 0.0 {
                 continue;
@@ -226,41 +311,51 @@ impl ContactModel {
             if (centre.x * centre.x + centre.y * centre.y).sqrt() + turn * self.bound_r < self.grow_m {
                 continue;
             }
-            for i in first..end {
-                let q = &self.peg.points[i];
-                let qv = Vector3::new(q[0], q[1], q[2]);
-                let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
-                if z >= 0.0 {
-                    continue;
-                }
-                let p = t + r * qv;
-                // Nine samples in ten are here, inside the hole clear of the wall.
-                if self.hole.surely_clear(p.x, p.y) {
-                    continue;
-                }
-                let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
-                let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
-                let f_n = self.k * pen.depth_m;
-                let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
-                let u = p - anchor;
-                let u_t = u - n * n.dot(&u);
-                let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
-                let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
-                let energy_j = 0.5 * f_n * pen.depth_m + e_t;
-                let class = pen.feature.into();
-                visit(&Sample {
-                    point: p,
-                    normal: n,
-                    f_n,
-                    f_t,
-                    stick,
-                    trial_n,
-                    cap_n,
-                    energy_j,
-                    class,
-                    edge: false,
-                    index: i,
+            for chunk in &self.chunks[c0..c1] {
+                let e = turn * chunk.reach_m;
+                let clear = chunk.safe.iter().any(|&[ox, oy, rho]| {
+                    let (dx, dy, m) = (centre.x - ox, centre.y - oy, rho - e);
+                    m > 0.0 && dx * dx + dy * dy < m * m
                 });
+                if clear {
+                    continue;
+                }
+                for i in chunk.first..chunk.end {
+                    let q = &self.peg.points[i];
+                    let qv = Vector3::new(q[0], q[1], q[2]);
+                    let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
+                    if z >= 0.0 {
+                        continue;
+                    }
+                    let p = t + r * qv;
+                    // Nine samples in ten are here, inside the hole clear of the wall.
+                    if self.hole.surely_clear(p.x, p.y) {
+                        continue;
+                    }
+                    let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
+                    let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
+                    let f_n = self.k * pen.depth_m;
+                    let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
+                    let u = p - anchor;
+                    let u_t = u - n * n.dot(&u);
+                    let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
+                    let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+                    let energy_j = 0.5 * f_n * pen.depth_m + e_t;
+                    let class = pen.feature.into();
+                    visit(&Sample {
+                        point: p,
+                        normal: n,
+                        f_n,
+                        f_t,
+                        stick,
+                        trial_n,
+                        cap_n,
+                        energy_j,
+                        class,
+                        edge: false,
+                        index: i,
+                    });
+                }
             }
         }
         let rt = r.transpose();

@@ -126,6 +126,12 @@ impl Hole {
         self.shape.surely_inside([x, y], 0.0)
     }
 
+    /// Whether `(x, y)` is surely inside the hole's cross-section at least `margin_m` from its
+    /// wall (the broad phase's set-up).
+    pub fn surely_clear_by(&self, p: [f64; 2], margin_m: f64) -> bool {
+        self.shape.surely_inside(p, margin_m)
+    }
+
     /// The penetration of point `p` (hole frame, m) into the block, or `None` in free space.
     ///
     /// The block's two convex edges (top face/chamfer, chamfer/wall) are rounded to the edge

@@ -191,6 +191,51 @@ fn chunks(peg: &Peg, hole: &Hole, grow_m: f64) -> (Vec<Chunk>, Vec<(usize, usize
     (out, ranges)
 }
 
+/// A run of consecutive hole-edge samples, with tip offsets that keep all of them clear of the
+/// peg: the edges' counterpart of [`Chunk`].
+///
+/// An edge point `e` is at `q = R^T (e - t)` in the peg frame, so `q_xy = e_xy - t_xy + err` with
+/// `|err| <= |R - I| |e - t|`. The peg's 2-D distance is exact outside and 1-Lipschitz, and the
+/// prism is at least as far as its cross-section, so for a disc `(o, rho)` with
+/// `s_peg(e_xy - o) >= tube + rho` for every edge of the chunk, `|t_xy - o| + |err| < rho` means no
+/// edge of the chunk reaches the peg.
+#[derive(Debug, Clone)]
+struct EdgeChunk {
+    first: usize,
+    end: usize,
+    /// Centre and radius of a sphere holding the chunk's edge points, hole frame, m.
+    centre: Vector3<f64>,
+    radius_m: f64,
+    /// Tip offset discs `(centre x, centre y, radius)`, m, radius less a 1 nm margin.
+    safe: Vec<[f64; 3]>,
+}
+
+fn edge_chunks(edges: &[Vector3<f64>], peg: &Peg, tube_m: f64, grow_m: f64) -> Vec<EdgeChunk> {
+    let mut out = Vec::new();
+    let mut a = 0;
+    while a < edges.len() {
+        let b = (a + CHUNK).min(edges.len());
+        let pts = &edges[a..b];
+        let centre = pts.iter().fold(Vector3::zeros(), |acc, e| acc + e) / pts.len() as f64;
+        let radius_m = pts.iter().map(|e| (e - centre).norm()).fold(0.0, f64::max) + 1e-9;
+        let len = (centre.x * centre.x + centre.y * centre.y).sqrt();
+        let n = if len > 0.0 { [centre.x / len, centre.y / len] } else { [1.0, 0.0] };
+        let mut safe = Vec::new();
+        for shift in SHIFTS {
+            let o = [-shift * grow_m * n[0], -shift * grow_m * n[1]];
+            let clearance =
+                pts.iter().map(|e| peg.shape().distance([e.x - o[0], e.y - o[1]]).0).fold(f64::INFINITY, f64::min);
+            let rho = clearance - tube_m - 1e-9;
+            if rho > 0.0 {
+                safe.push([o[0], o[1], rho]);
+            }
+        }
+        out.push(EdgeChunk { first: a, end: b, centre, radius_m, safe });
+        a = b;
+    }
+    out
+}
+
 /// The geometry and contact law of one peg/hole pair.
 #[derive(Debug)]
 pub(crate) struct ContactModel {
@@ -199,6 +244,7 @@ pub(crate) struct ContactModel {
     /// The broad phase's chunks of peg samples, and per level of `peg.levels` its chunk range.
     chunks: Vec<Chunk>,
     level_chunks: Vec<(usize, usize)>,
+    edge_chunks: Vec<EdgeChunk>,
     edges: Vec<Vector3<f64>>,
     edge_class: Vec<Class>,
     k: f64,
@@ -240,11 +286,13 @@ impl ContactModel {
         let edge_class = vec![if hole.chamfer_width_m() > 0.0 { Class::Wall } else { Class::TopFace }; edges.len()];
         let bound_r = peg.bounding_radius();
         let (chunks, level_chunks) = chunks(&peg, &hole, grow_m);
+        let edge_chunks = edge_chunks(&edges, &peg, hole.edge_radius_m(), grow_m);
         ContactModel {
             hole,
             peg,
             chunks,
             level_chunks,
+            edge_chunks,
             edges,
             edge_class,
             k,
@@ -364,35 +412,46 @@ impl ContactModel {
         if lowest > self.hole.wall_edge_centre()[1] + radius {
             return;
         }
-        for (j, e) in self.edges.iter().enumerate() {
-            let qv = rt * (e - t);
-            let Some((dist, n_peg)) = self.peg.distance([qv.x, qv.y, qv.z], radius) else { continue };
-            // The edge's tube pushes the peg away from its centre line, against the peg's
-            // outward normal.
-            let n = -(r * Vector3::new(n_peg[0], n_peg[1], n_peg[2]));
-            let f_n = self.k * (radius - dist);
-            let anchor_q = memory.edge[j].unwrap_or_else(|| r_prev.transpose() * (e - prev.t));
-            let u = (t + r * anchor_q) - e;
-            let u_t = u - n * n.dot(&u);
-            let cap_n = if implicit { self.mu * f_n } else { memory.edge_cap[j] };
-            let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
-            let energy_j = 0.5 * f_n * (radius - dist) + e_t;
-            let class = self.edge_class[j];
-            visit(&Sample {
-                // The tube's centre line: the lever the energy's derivative uses (the surface point
-                // lies along n from it, so the normal force's moment is the same).
-                point: *e,
-                normal: n,
-                f_n,
-                f_t,
-                stick,
-                trial_n,
-                cap_n,
-                energy_j,
-                class,
-                edge: true,
-                index: j,
+        for chunk in &self.edge_chunks {
+            let err = turn * ((chunk.centre - t).norm() + chunk.radius_m);
+            let clear = chunk.safe.iter().any(|&[ox, oy, rho]| {
+                let (dx, dy, m) = (t.x - ox, t.y - oy, rho - err);
+                m > 0.0 && dx * dx + dy * dy < m * m
             });
+            if clear {
+                continue;
+            }
+            for j in chunk.first..chunk.end {
+                let e = &self.edges[j];
+                let qv = rt * (e - t);
+                let Some((dist, n_peg)) = self.peg.distance([qv.x, qv.y, qv.z], radius) else { continue };
+                // The edge's tube pushes the peg away from its centre line, against the peg's
+                // outward normal.
+                let n = -(r * Vector3::new(n_peg[0], n_peg[1], n_peg[2]));
+                let f_n = self.k * (radius - dist);
+                let anchor_q = memory.edge[j].unwrap_or_else(|| r_prev.transpose() * (e - prev.t));
+                let u = (t + r * anchor_q) - e;
+                let u_t = u - n * n.dot(&u);
+                let cap_n = if implicit { self.mu * f_n } else { memory.edge_cap[j] };
+                let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+                let energy_j = 0.5 * f_n * (radius - dist) + e_t;
+                let class = self.edge_class[j];
+                visit(&Sample {
+                    // The tube's centre line: the lever the energy's derivative uses (the surface point
+                    // lies along n from it, so the normal force's moment is the same).
+                    point: *e,
+                    normal: n,
+                    f_n,
+                    f_t,
+                    stick,
+                    trial_n,
+                    cap_n,
+                    energy_j,
+                    class,
+                    edge: true,
+                    index: j,
+                });
+            }
         }
     }
 

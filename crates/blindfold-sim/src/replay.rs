@@ -11,7 +11,7 @@
 //! next; with the same simulator it reproduces the campaign's states and wrenches bit for bit.
 //!
 //! [`recorded`] is the embedded set (`benches/data/replay.txt`): Table 1 and a seeded random
-//! protocol, all three geometries, successes and failures. [`bench`] times it and reports
+//! protocol, all three geometries, successes and failures. [`bench()`] times it and reports
 //! motions per second and the cost per contact state; `blindfold sim bench` prints that report.
 //!
 //! # File format
@@ -19,7 +19,7 @@
 //! `label geometry dx_mm dy_mm drz_deg trial_seed outcome motion...`, motions by the paper's
 //! names (`Z-`, `Rx+`...), `M*n` for `n` repetitions of `M`.
 
-use crate::{SimCell, SimConfig, SimError};
+use crate::{SimCell, SimConfig, SimError, SolverStats};
 use blindfold_core::{
     CellError, ContactState, ForceSensor, Geometry, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell, Wrench,
 };
@@ -170,7 +170,7 @@ pub struct InsertionCost {
     pub p50_ms: f64,
 }
 
-/// What [`bench`] measured.
+/// What [`bench()`] measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchReport {
     /// Motions per pass.
@@ -192,6 +192,8 @@ pub struct BenchReport {
     pub per_state: Vec<StateCost>,
     /// Per insertion, in file order.
     pub per_insertion: Vec<InsertionCost>,
+    /// The equilibrium solver's counters over one pass: where the time goes.
+    pub solver: SolverStats,
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -219,8 +221,10 @@ pub fn bench(config: &SimConfig, sequences: &[Sequence], passes: usize) -> Resul
     let mut per_pass_setup = Vec::new();
     let mut per_insertion: Vec<Vec<f64>> = vec![Vec::new(); sequences.len()];
     let mut motions = 0;
+    let mut solver = SolverStats::default();
     for pass in 0..=passes {
         let counted = pass > 0;
+        let before = cell.solver_stats();
         let (mut motion_s, mut total_s) = (0.0, 0.0);
         motions = 0;
         for (k, seq) in sequences.iter().enumerate() {
@@ -242,6 +246,16 @@ pub fn bench(config: &SimConfig, sequences: &[Sequence], passes: usize) -> Resul
             if counted {
                 per_insertion[k].push(dt * 1e3);
             }
+        }
+        if pass == 1 {
+            let after = cell.solver_stats();
+            solver = SolverStats {
+                substeps: after.substeps - before.substeps,
+                iterations: after.iterations - before.iterations,
+                bisections: after.bisections - before.bisections,
+                unconverged: after.unconverged - before.unconverged,
+                worst_residual_n: after.worst_residual_n,
+            };
         }
         if counted {
             per_pass.push(motions as f64 / motion_s);
@@ -284,6 +298,7 @@ pub fn bench(config: &SimConfig, sequences: &[Sequence], passes: usize) -> Resul
         p99_us: percentile(&all, 0.99),
         per_state,
         per_insertion,
+        solver,
     })
 }
 

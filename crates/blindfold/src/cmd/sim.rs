@@ -174,6 +174,15 @@ fn bench(a: BenchArgs) -> anyhow::Result<()> {
             names.join(", ")
         );
     }
+    let st = &r.solver;
+    println!(
+        "  solver per pass: {} sub-steps, {:.1} Newton iterations each, {} halved, {} accepted unconverged (worst residual {:.2} N)",
+        st.substeps,
+        st.iterations as f64 / st.substeps.max(1) as f64,
+        st.bisections,
+        st.unconverged,
+        st.worst_residual_n
+    );
     for factor in a.density {
         anyhow::ensure!(factor.is_finite() && factor > 0.0, "--density {factor}: must be > 0");
         let config = SimConfig { sampling: base.sampling.scaled(factor), ..base.clone() };
@@ -300,6 +309,28 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn bench_takes_a_label_prefix_and_a_density_list() {
+        let cli =
+            Cli::try_parse_from(["blindfold", "bench", "--only", "table1-3", "--density", "0.5,2", "--passes", "1"])
+                .unwrap();
+        match cli.cmd {
+            SimCommand::Bench(a) => {
+                assert_eq!((a.only.as_deref(), a.density.as_slice(), a.passes), (Some("table1-3"), &[0.5, 2.0][..], 1));
+                bench(a).unwrap();
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn bench_of_an_unknown_label_or_a_bad_density_is_an_error() {
+        let args =
+            |only: &str, density: Vec<f64>| BenchArgs { passes: 1, only: Some(only.into()), density, sim_config: None };
+        assert!(bench(args("no-such-label", vec![])).unwrap_err().to_string().contains("no recorded sequence"));
+        assert!(bench(args("table1-3", vec![0.0])).unwrap_err().to_string().contains("must be > 0"));
     }
 
     #[test]

@@ -10,7 +10,12 @@
 //! spring for a sticking sample; for a sliding one the normal spring, the friction cap's growth
 //! with it and the turning of the slip direction). Sliding makes it non-symmetric: LU.
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
-//! overshooting. It converges in two to four iterations in the common case.
+//! overshooting. It converges in two to four iterations on a benign step (the peg sliding down
+//! one wall); on the motions of recorded campaigns ([`crate::replay`]) half the sub-steps take 5
+//! or fewer and the mean is 17: near stick/slip and active-set changes (two-point contact, a rim
+//! riding over an edge) full steps are cut to a few percent by the line search. The tangent is
+//! the exact derivative (it agrees with finite differences to 1e-4), so the slow cases are the
+//! law's kinks, not a wrong Jacobian.
 //!
 //! When it does not, the sub-step is solved again in two phases: first with every friction cap
 //! held at the previous sub-step's value, where each force is an energy gradient, the tangent is

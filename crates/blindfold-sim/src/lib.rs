@@ -37,20 +37,30 @@
 //! wedges, staying stuck when released, exactly when that depth is below `mu D`; a square peg with
 //! an orientation error feels a restoring `mz`. `tests/closed_loop.rs` shows a plain force-guided
 //! rule inserting every Table 1 offset of every geometry; `tests/properties.rs` that no random
-//! trial or motion sequence yields NaN.
+//! trial or motion sequence yields NaN; `tests/replay_golden.rs` that recorded campaign motions
+//! give the contact states and readings of the first landing's simulator.
 //!
 //! # Performance
-//! One controller step (a 0.5 mm motion in two sub-steps, the equilibrium, a sensor read) in
-//! one-point contact costs 30-45 microseconds at the default sampling (500 peg samples and 96
-//! edge samples; the range is the load on a shared 2-core machine), i.e. 22,000-33,000 steps per
-//! second on one core; 0.75 microseconds in free space; a whole 50-step insertion with its
-//! trial set-up 2.8 ms, so a Table 1 campaign (about 1,500 steps) takes under 0.1 s
-//! (`benches/step.rs`). The cost grows less than linearly with the sampling density, because the
-//! broad phase skips whole rings of samples above the block: 200 samples 14 us, 600 samples
-//! 46 us, 2,000 samples 100 us, 7,400 samples 213 us per step.
-//! The speed comes from the analytic distance fields, the warm start from the previous
-//! equilibrium, a Newton that converges in two to four iterations, and broad phases that skip
-//! samples above the block or surely inside the hole without computing a distance.
+//! Two benchmarks. `benches/step.rs` times one benign state: a controller step (a 0.5 mm motion
+//! in two sub-steps, the equilibrium, a sensor read) with the peg in one-point contact sliding
+//! down the wall, tens of microseconds at the default sampling (500 peg samples, 96 edge
+//! samples), under a microsecond in free space; its cost grows less than linearly with the
+//! sampling density because the broad phase skips whole rings above the block.
+//!
+//! What campaigns pay is measured by [`replay`] (`benches/replay.rs`, `blindfold sim bench`):
+//! the motions of recorded Table 1 and random campaigns replayed through the cell. There a motion
+//! costs about a millisecond on average, dominated by the one-point contact steps, because the
+//! controller drives the peg into states where the equilibrium is hard: on the recorded set a
+//! sub-step takes 17 Newton iterations on average (half of them 5 or fewer), a motion about 200
+//! contact evaluations, and four fifths of those are spent in sub-steps whose first exact-law
+//! attempt fails and that go through the fallback or are halved (see [`equilibrium`]).
+//!
+//! An evaluation is kept cheap by the analytic distance fields and by broad phases that skip,
+//! without computing a distance, levels of samples above the block or clear of the wall, and
+//! chunks of eight samples (peg rings, the rim, the face, the hole's edge) whose position is
+//! surely clear of the wall or of the peg: in one-point contact only the chunks facing the
+//! touched wall are looked at. Every skip is conservative (a skipped sample would have been found
+//! clear by the exact test), so the readings do not depend on it, bit for bit.
 //!
 //! ```
 //! use blindfold_core::{Geometry, TrialSetup, Workcell};

@@ -8,7 +8,8 @@
 //! simulator's `Workcell`/`Robot`/`ForceSensor` API exactly as the controller called it: a new
 //! trial, the tare read and the first read, then per motion one `move_relative` and one
 //! `read_wrench`. Open-loop replay keeps the workload fixed whatever the controller crate does
-//! next; with the same simulator it reproduces the campaign's states and wrenches bit for bit.
+//! next; with the simulator it was recorded on, every replayed insertion ends in the contact
+//! state its campaign recorded (checked for all 52 when the file was made).
 //!
 //! [`recorded`] is the embedded set (`benches/data/replay.txt`): Table 1 and a seeded random
 //! protocol, all three geometries, successes and failures. [`bench()`] times it and reports
@@ -184,7 +185,7 @@ pub struct BenchReport {
     pub motions_per_s_with_setup: f64,
     /// Median cost of one motion over the whole mix, microseconds.
     pub p50_us: f64,
-    /// 90th and 99th percentiles, microseconds.
+    /// 90th percentile, microseconds.
     pub p90_us: f64,
     /// 99th percentile, microseconds.
     pub p99_us: f64,

@@ -122,11 +122,129 @@ pub(crate) struct Evaluation {
     pub active: usize,
 }
 
+/// Samples per chunk of the broad phase: a chunk test costs about as much as one sample's.
+const CHUNK: usize = 8;
+/// Inward shifts (multiples of the half clearance) of the offset discs tried per chunk.
+const SHIFTS: [f64; 4] = [0.0, 1.0, 4.0, 16.0];
+
+/// A run of consecutive peg samples of one level, with offsets that keep all of them clear.
+///
+/// Every sample `q` of a level at height `h` sits at `p_xy = q_xy + d0 + e` with `d0` the level
+/// centre's offset from the hole axis and `|e| <= |R - I| |q|`. For each disc `(o, rho)` here,
+/// every `q_xy + o + B(rho)` is surely inside the hole's cross-section (so in free space at any
+/// height: the chamfer only widens it), hence if `|d0 - o| + |R - I| reach < rho` no sample of
+/// the chunk can touch and the chunk is skipped without looking at its samples. In one-point
+/// contact that is every chunk but those facing the wall that is touched.
+#[derive(Debug, Clone)]
+struct Chunk {
+    first: usize,
+    end: usize,
+    /// Largest `|q_xy|` of its samples, m.
+    reach_m: f64,
+    /// Offset discs `(centre x, centre y, radius)` that keep every sample clear, m; radius
+    /// already less a 1 nm margin so the per-sample test would surely agree.
+    safe: Vec<[f64; 3]>,
+}
+
+/// The chunks of `peg`'s levels (see [`Chunk`]); per level the range of its chunks.
+fn chunks(peg: &Peg, hole: &Hole, grow_m: f64) -> (Vec<Chunk>, Vec<(usize, usize)>) {
+    let mut out = Vec::new();
+    let mut ranges = Vec::new();
+    for &(first, end, _) in &peg.levels {
+        let start = out.len();
+        let mut a = first;
+        while a < end {
+            let b = (a + CHUNK).min(end);
+            let pts: Vec<[f64; 2]> = peg.points[a..b].iter().map(|q| [q[0], q[1]]).collect();
+            let reach_m = pts.iter().map(|q| (q[0] * q[0] + q[1] * q[1]).sqrt()).fold(0.0, f64::max);
+            // The chunk's outward direction: the mean of the cross-section's normals at its samples.
+            let mut n = [0.0, 0.0];
+            for q in &pts {
+                let (_, g) = peg.shape().distance(*q);
+                n = [n[0] + g[0], n[1] + g[1]];
+            }
+            let len = (n[0] * n[0] + n[1] * n[1]).sqrt();
+            let n = if len > 0.0 { [n[0] / len, n[1] / len] } else { [1.0, 0.0] };
+            let mut safe = Vec::new();
+            for shift in SHIFTS {
+                let o = [-shift * grow_m * n[0], -shift * grow_m * n[1]];
+                let clear = |rho: f64| pts.iter().all(|q| hole.surely_clear_by([q[0] + o[0], q[1] + o[1]], rho));
+                if !clear(0.0) {
+                    continue;
+                }
+                // The largest radius that keeps every sample clear, by bisection (set-up only).
+                let (mut lo, mut hi) = (0.0, 2.0 * peg.bounding_radius());
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if clear(mid) { lo = mid } else { hi = mid }
+                }
+                let rho = lo - 1e-9;
+                if rho > 0.0 {
+                    safe.push([o[0], o[1], rho]);
+                }
+            }
+            out.push(Chunk { first: a, end: b, reach_m, safe });
+            a = b;
+        }
+        ranges.push((start, out.len()));
+    }
+    (out, ranges)
+}
+
+/// A run of consecutive hole-edge samples, with tip offsets that keep all of them clear of the
+/// peg: the edges' counterpart of [`Chunk`].
+///
+/// An edge point `e` is at `q = R^T (e - t)` in the peg frame, so `q_xy = e_xy - t_xy + err` with
+/// `|err| <= |R - I| |e - t|`. The peg's 2-D distance is exact outside and 1-Lipschitz, and the
+/// prism is at least as far as its cross-section, so for a disc `(o, rho)` with
+/// `s_peg(e_xy - o) >= tube + rho` for every edge of the chunk, `|t_xy - o| + |err| < rho` means no
+/// edge of the chunk reaches the peg.
+#[derive(Debug, Clone)]
+struct EdgeChunk {
+    first: usize,
+    end: usize,
+    /// Centre and radius of a sphere holding the chunk's edge points, hole frame, m.
+    centre: Vector3<f64>,
+    radius_m: f64,
+    /// Tip offset discs `(centre x, centre y, radius)`, m, radius less a 1 nm margin.
+    safe: Vec<[f64; 3]>,
+}
+
+fn edge_chunks(edges: &[Vector3<f64>], peg: &Peg, tube_m: f64, grow_m: f64) -> Vec<EdgeChunk> {
+    let mut out = Vec::new();
+    let mut a = 0;
+    while a < edges.len() {
+        let b = (a + CHUNK).min(edges.len());
+        let pts = &edges[a..b];
+        let centre = pts.iter().fold(Vector3::zeros(), |acc, e| acc + e) / pts.len() as f64;
+        let radius_m = pts.iter().map(|e| (e - centre).norm()).fold(0.0, f64::max) + 1e-9;
+        let len = (centre.x * centre.x + centre.y * centre.y).sqrt();
+        let n = if len > 0.0 { [centre.x / len, centre.y / len] } else { [1.0, 0.0] };
+        let mut safe = Vec::new();
+        for shift in SHIFTS {
+            let o = [-shift * grow_m * n[0], -shift * grow_m * n[1]];
+            let clearance =
+                pts.iter().map(|e| peg.shape().distance([e.x - o[0], e.y - o[1]]).0).fold(f64::INFINITY, f64::min);
+            let rho = clearance - tube_m - 1e-9;
+            if rho > 0.0 {
+                safe.push([o[0], o[1], rho]);
+            }
+        }
+        out.push(EdgeChunk { first: a, end: b, centre, radius_m, safe });
+        a = b;
+    }
+    out
+}
+
 /// The geometry and contact law of one peg/hole pair.
 #[derive(Debug)]
 pub(crate) struct ContactModel {
     pub hole: Hole,
     pub peg: Peg,
+    /// The broad phase's chunks of peg samples, and per level of `peg.levels` its chunk range.
+    chunks: Vec<Chunk>,
+    level_chunks: Vec<(usize, usize)>,
+    edge_chunks: Vec<EdgeChunk>,
     edges: Vec<Vector3<f64>>,
     edge_class: Vec<Class>,
     k: f64,
@@ -166,8 +284,23 @@ impl ContactModel {
         let edges: Vec<Vector3<f64>> =
             boundary_loop(hole.shape(), level, edge_points).into_iter().map(|p| Vector3::new(p[0], p[1], z)).collect();
         let edge_class = vec![if hole.chamfer_width_m() > 0.0 { Class::Wall } else { Class::TopFace }; edges.len()];
-        let bound_r = peg.shape().bounding_radius();
-        ContactModel { hole, peg, edges, edge_class, k, kt: k * tangential_ratio, mu, bound_r, grow_m }
+        let bound_r = peg.bounding_radius();
+        let (chunks, level_chunks) = chunks(&peg, &hole, grow_m);
+        let edge_chunks = edge_chunks(&edges, &peg, hole.edge_radius_m(), grow_m);
+        ContactModel {
+            hole,
+            peg,
+            chunks,
+            level_chunks,
+            edge_chunks,
+            edges,
+            edge_class,
+            k,
+            kt: k * tangential_ratio,
+            mu,
+            bound_r,
+            grow_m,
+        }
     }
 
     pub fn memory(&self) -> Memory {
@@ -218,7 +351,7 @@ impl ContactModel {
         // half clearance, so below that no sample can touch.
         let tilt = (r[(2, 0)] * r[(2, 0)] + r[(2, 1)] * r[(2, 1)]).sqrt();
         let turn = 2.0 * (0.5 * pose.q.angle()).sin();
-        for &(first, end, h) in &self.peg.levels {
+        for (&(_, _, h), &(c0, c1)) in self.peg.levels.iter().zip(&self.level_chunks) {
             let centre = t + r.column(2) * h;
             if centre.z - self.bound_r * tilt >= 0.0 {
                 continue;
@@ -226,37 +359,51 @@ impl ContactModel {
             if (centre.x * centre.x + centre.y * centre.y).sqrt() + turn * self.bound_r < self.grow_m {
                 continue;
             }
-            for i in first..end {
-                let q = &self.peg.points[i];
-                let qv = Vector3::new(q[0], q[1], q[2]);
-                let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
-                if z >= 0.0 {
+            for chunk in &self.chunks[c0..c1] {
+                let e = turn * chunk.reach_m;
+                let clear = chunk.safe.iter().any(|&[ox, oy, rho]| {
+                    let (dx, dy, m) = (centre.x - ox, centre.y - oy, rho - e);
+                    m > 0.0 && dx * dx + dy * dy < m * m
+                });
+                if clear {
                     continue;
                 }
-                let p = t + r * qv;
-                let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
-                let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
-                let f_n = self.k * pen.depth_m;
-                let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
-                let u = p - anchor;
-                let u_t = u - n * n.dot(&u);
-                let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
-                let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
-                let energy_j = 0.5 * f_n * pen.depth_m + e_t;
-                let class = pen.feature.into();
-                visit(&Sample {
-                    point: p,
-                    normal: n,
-                    f_n,
-                    f_t,
-                    stick,
-                    trial_n,
-                    cap_n,
-                    energy_j,
-                    class,
-                    edge: false,
-                    index: i,
-                });
+                for i in chunk.first..chunk.end {
+                    let q = &self.peg.points[i];
+                    let qv = Vector3::new(q[0], q[1], q[2]);
+                    let z = t.z + r[(2, 0)] * q[0] + r[(2, 1)] * q[1] + r[(2, 2)] * q[2];
+                    if z >= 0.0 {
+                        continue;
+                    }
+                    let p = t + r * qv;
+                    // Nine samples in ten are here, inside the hole clear of the wall.
+                    if self.hole.surely_clear(p.x, p.y) {
+                        continue;
+                    }
+                    let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
+                    let n = Vector3::new(pen.normal[0], pen.normal[1], pen.normal[2]);
+                    let f_n = self.k * pen.depth_m;
+                    let anchor = memory.peg[i].unwrap_or_else(|| prev.t + r_prev * qv);
+                    let u = p - anchor;
+                    let u_t = u - n * n.dot(&u);
+                    let cap_n = if implicit { self.mu * f_n } else { memory.peg_cap[i] };
+                    let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+                    let energy_j = 0.5 * f_n * pen.depth_m + e_t;
+                    let class = pen.feature.into();
+                    visit(&Sample {
+                        point: p,
+                        normal: n,
+                        f_n,
+                        f_t,
+                        stick,
+                        trial_n,
+                        cap_n,
+                        energy_j,
+                        class,
+                        edge: false,
+                        index: i,
+                    });
+                }
             }
         }
         let rt = r.transpose();
@@ -265,41 +412,61 @@ impl ContactModel {
         if lowest > self.hole.wall_edge_centre()[1] + radius {
             return;
         }
-        for (j, e) in self.edges.iter().enumerate() {
-            let qv = rt * (e - t);
-            let Some((dist, n_peg)) = self.peg.distance([qv.x, qv.y, qv.z], radius) else { continue };
-            // The edge's tube pushes the peg away from its centre line, against the peg's
-            // outward normal.
-            let n = -(r * Vector3::new(n_peg[0], n_peg[1], n_peg[2]));
-            let f_n = self.k * (radius - dist);
-            let anchor_q = memory.edge[j].unwrap_or_else(|| r_prev.transpose() * (e - prev.t));
-            let u = (t + r * anchor_q) - e;
-            let u_t = u - n * n.dot(&u);
-            let cap_n = if implicit { self.mu * f_n } else { memory.edge_cap[j] };
-            let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
-            let energy_j = 0.5 * f_n * (radius - dist) + e_t;
-            let class = self.edge_class[j];
-            visit(&Sample {
-                // The tube's centre line: the lever the energy's derivative uses (the surface point
-                // lies along n from it, so the normal force's moment is the same).
-                point: *e,
-                normal: n,
-                f_n,
-                f_t,
-                stick,
-                trial_n,
-                cap_n,
-                energy_j,
-                class,
-                edge: true,
-                index: j,
+        for chunk in &self.edge_chunks {
+            let err = turn * ((chunk.centre - t).norm() + chunk.radius_m);
+            let clear = chunk.safe.iter().any(|&[ox, oy, rho]| {
+                let (dx, dy, m) = (t.x - ox, t.y - oy, rho - err);
+                m > 0.0 && dx * dx + dy * dy < m * m
             });
+            if clear {
+                continue;
+            }
+            for j in chunk.first..chunk.end {
+                let e = &self.edges[j];
+                let qv = rt * (e - t);
+                let Some((dist, n_peg)) = self.peg.distance([qv.x, qv.y, qv.z], radius) else { continue };
+                // The edge's tube pushes the peg away from its centre line, against the peg's
+                // outward normal.
+                let n = -(r * Vector3::new(n_peg[0], n_peg[1], n_peg[2]));
+                let f_n = self.k * (radius - dist);
+                let anchor_q = memory.edge[j].unwrap_or_else(|| r_prev.transpose() * (e - prev.t));
+                let u = (t + r * anchor_q) - e;
+                let u_t = u - n * n.dot(&u);
+                let cap_n = if implicit { self.mu * f_n } else { memory.edge_cap[j] };
+                let (f_t, stick, trial_n, e_t) = self.friction(u_t, cap_n);
+                let energy_j = 0.5 * f_n * (radius - dist) + e_t;
+                let class = self.edge_class[j];
+                visit(&Sample {
+                    // The tube's centre line: the lever the energy's derivative uses (the surface point
+                    // lies along n from it, so the normal force's moment is the same).
+                    point: *e,
+                    normal: n,
+                    f_n,
+                    f_t,
+                    stick,
+                    trial_n,
+                    cap_n,
+                    energy_j,
+                    class,
+                    edge: true,
+                    index: j,
+                });
+            }
         }
     }
 
     /// Contact wrench about the tip, tangent stiffness and energy at `pose` (see
     /// [`ContactModel::for_each`] for `implicit`; the energy is only meaningful without it).
-    pub fn evaluate(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory, implicit: bool) -> Evaluation {
+    /// Without `with_stiffness` the stiffness is left zero: a line-search trial that is rejected
+    /// needs only the wrench and energy, and the stiffness is a third of an evaluation's work.
+    pub fn evaluate(
+        &self,
+        pose: &BodyPose,
+        prev: &BodyPose,
+        memory: &Memory,
+        implicit: bool,
+        with_stiffness: bool,
+    ) -> Evaluation {
         let mut ev = Evaluation {
             force: Vector3::zeros(),
             moment: Vector3::zeros(),
@@ -316,6 +483,10 @@ impl ContactModel {
             ev.force += f;
             ev.moment += lever.cross(&f);
             ev.energy_j += s.energy_j;
+            ev.active += 1;
+            if !with_stiffness {
+                return;
+            }
             let n = s.normal;
             let nn = n * n.transpose();
             // Tangent K_p = -df/dp (the depth falls as the point moves along n): the normal
@@ -333,7 +504,6 @@ impl ContactModel {
                 nn * k
             };
             add_point_stiffness(&mut ev.stiffness, &kp, &lever);
-            ev.active += 1;
         });
         ev
     }

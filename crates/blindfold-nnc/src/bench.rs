@@ -2,15 +2,16 @@
 //! histogram of per-decision times (criterion reports means; the controller's budget is a tail
 //! latency). Used by `benches/decision.rs` and `blindfold campaign --bench`.
 //!
-//! A decision is what the controller does between two motions: scale the reading, predict,
-//! classify the step (selection module), and learn when the step is in the learning zone.
+//! A decision is what the controller does between two motions: scale the reading, decide (the
+//! policy: predict, or rank and explore), classify the step (selection module), and learn when
+//! the step is in the learning zone.
 
 use crate::campaign::SplitMix64;
 use crate::config::NncConfig;
 use crate::controller::Controller;
+use crate::controller::InsertionMeta;
 use crate::knowledge::{Knowledge, KnowledgeError, Pkb};
-use crate::selection::{self, Verdict};
-use blindfold_core::record::Provenance;
+use crate::policy::{Observation, PolicyError, StepContext, Transition};
 use blindfold_core::{Geometry, Wrench};
 use std::time::{Duration, Instant};
 
@@ -81,31 +82,55 @@ pub fn synthetic_knowledge(categories: usize, seed: u64, cfg: &NncConfig) -> Res
     })
 }
 
-/// Times `decisions` decisions on knowledge of `categories` categories. About one decision in
-/// ten is in the learning zone and learns (F_after drawn below 0.1 F_before).
+/// Times `decisions` decisions of the default controller on knowledge of `categories`
+/// categories ([`decision_latency_with`]).
 pub fn decision_latency(categories: usize, decisions: usize, seed: u64) -> Result<LatencyReport, KnowledgeError> {
-    let cfg = NncConfig::default();
-    let mut kb = synthetic_knowledge(categories, seed, &cfg)?;
-    let controller = Controller::new(cfg);
-    let sel = *cfg.selection();
-    let ranges = controller.scaling().ranges();
+    decision_latency_with(&NncConfig::default(), categories, decisions, seed)
+}
+
+/// Times `decisions` decisions of the policy `cfg` names (`policy.kind`) on knowledge of
+/// `categories` categories: scale the reading, [`Policy::decide`], then [`Policy::learn`] on the
+/// outcome (the selection module, and training when it says so). About one decision in ten is
+/// followed by F_after below 0.1 F_before; the commanded pose follows the actions, so the
+/// exploring policy's memory of visited poses grows as in an insertion.
+pub fn decision_latency_with(
+    cfg: &NncConfig,
+    categories: usize,
+    decisions: usize,
+    seed: u64,
+) -> Result<LatencyReport, KnowledgeError> {
+    let mut kb = synthetic_knowledge(categories, seed, cfg)?;
+    let controller = Controller::new(*cfg);
+    let scaling = *controller.scaling();
+    let ranges = scaling.ranges();
+    let mut policy = crate::policy::for_config(cfg, &mut kb);
+    let meta = InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed };
+    policy.begin(&meta);
     let mut rng = SplitMix64::new(seed ^ 0x5eed);
     let mut times = Vec::with_capacity(decisions);
     let mut learned = 0;
+    let mut ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    let observe = |w: Wrench| -> Result<Observation, KnowledgeError> {
+        let pattern = scaling
+            .pattern(&w)
+            .map_err(|e| KnowledgeError::InvalidPkb { origin: "<bench>".into(), reason: e.to_string() })?;
+        Ok(Observation { wrench: w, force_n: scaling.force(&w), pattern })
+    };
     for step in 0..decisions {
         let w = random_wrench(&mut rng, ranges);
-        let f_before = controller.scaling().force(&w);
-        let f_after = if rng.next_f64() < 0.1 { 0.05 * f_before } else { 0.5 * f_before };
+        let shrink = if rng.next_f64() < 0.1 { 0.05 } else { 0.5 };
+        let after = observe(Wrench::from_components(w.components().map(|c| c * shrink)))?;
+        ctx.step = step;
         let t0 = Instant::now();
-        let pattern = controller.scaling().pattern(&w).expect("in range");
-        let d = controller.decide(&kb, &pattern)?;
-        let verdict = selection::classify(&sel, f_before, f_after, d.motion, true);
-        if verdict == Verdict::Learn {
-            let p = Provenance::Learned { insertion: 0, geometry: Geometry::Circular, step };
-            kb.learn(pattern, d.motion, p)?;
-            learned += 1;
-        }
+        let before = observe(w)?;
+        let action = policy.decide(&before, &ctx).map_err(policy_error)?;
+        let l = policy.learn(&Transition { before: &before, action: &action, after: &after, context: &ctx });
+        let l = l.map_err(policy_error)?;
         times.push(t0.elapsed());
+        learned += usize::from(l.pair.is_some());
+        for (c, d) in ctx.commanded.iter_mut().zip(action.increment(cfg.steps()).components()) {
+            *c += d;
+        }
     }
     times.sort_unstable();
     let pct = |q: f64| times[((times.len() as f64 * q).ceil() as usize).clamp(1, times.len()) - 1];
@@ -117,4 +142,10 @@ pub fn decision_latency(categories: usize, decisions: usize, seed: u64) -> Resul
         p99: pct(0.99),
         max: *times.last().unwrap_or(&Duration::ZERO),
     })
+}
+
+fn policy_error(e: PolicyError) -> KnowledgeError {
+    match e {
+        PolicyError::Knowledge(k) => k,
+    }
 }

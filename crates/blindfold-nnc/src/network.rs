@@ -72,25 +72,34 @@ impl MotionNet {
     /// (eq. 2 of Carpenter et al.; the function Fuzzy ARTMAP's prediction maximises) over the ARTa
     /// categories the map field sends to that motion and `usable` accepts, with that category;
     /// `None` for a motion no usable category predicts. The first choice of [`MotionNet::predict`]
-    /// is the motion with the largest value when every category is usable. Allocation-free.
+    /// is the motion with the largest value when every category is usable (to rounding: the values come from
+    /// [`fuzzy_artmap::FuzzyArt::choices_into`]). An invalid pattern ranks nothing (all `None`).
     pub fn rank(&self, pattern: &[f64; DIM], usable: impl Fn(usize) -> bool) -> [Option<(f64, usize)>; 12] {
         let art_a = self.net.art_a();
-        let alpha = art_a.params().alpha();
+        let art_b = self.net.art_b();
+        // The motion of each ARTb category, decoded once per call (ARTb holds one category per
+        // motion code, so this is a dozen entries).
+        let mut motion_of_b = [usize::MAX; 64];
+        let decode = |k: usize| encoding::decode(art_b.lower_corner(k)).index();
+        if art_b.len() <= motion_of_b.len() {
+            for (k, m) in motion_of_b.iter_mut().enumerate().take(art_b.len()) {
+                *m = decode(k);
+            }
+        }
+        let mut t_all = Vec::new();
+        if art_a.choices_into(pattern, &mut t_all).is_err() {
+            return [None; 12];
+        }
         let mut best: [Option<(f64, usize)>; 12] = [None; 12];
-        for j in 0..art_a.len() {
+        for (j, &t) in t_all.iter().enumerate() {
+            let Some(k) = self.net.map_field(j) else { continue };
             if !usable(j) {
                 continue;
             }
-            let Some(k) = self.net.map_field(j) else { continue };
-            let w = art_a.weights(j);
-            let (u, vc) = w.split_at(DIM);
-            let mut overlap = 0.0;
-            for i in 0..DIM {
-                overlap += pattern[i].min(u[i]) + (1.0 - pattern[i]).min(vc[i]);
-            }
-            let norm: f64 = w.iter().sum();
-            let t = overlap / (alpha + norm);
-            let m = encoding::decode(self.net.art_b().lower_corner(k)).index();
+            let m = match motion_of_b.get(k) {
+                Some(&m) if m != usize::MAX => m,
+                _ => decode(k),
+            };
             // Ties go to the lowest category index, as in prediction.
             if best[m].is_none_or(|(bt, _)| t > bt) {
                 best[m] = Some((t, j));

@@ -277,6 +277,27 @@ impl FuzzyArt {
         self.choose_unchecked(a).ok_or(ArtmapError::Untrained)
     }
 
+    /// The choice value `T_j = |I ∧ w_j| / (alpha + |w_j|)` (eq. 2) of every committed category for the raw input
+    /// `a`, written to `out` (cleared, then `len()` values, index = category): the whole ranking that
+    /// [`FuzzyArt::choose`] takes the maximum of, for callers that need the runners-up (e.g. trying the
+    /// second-ranked category when the first has failed). Uses the same SIMD kernel as `choose`; allocation-free
+    /// once `out` has the capacity. `T_j` agree with `choose`'s `T_J` to rounding (the sums are accumulated in
+    /// another order).
+    pub fn choices_into(&self, a: &[f64], out: &mut Vec<f64>) -> Result<(), ArtmapError> {
+        self.check_input(a)?;
+        let n = self.len();
+        let padded = self.denom.len();
+        out.clear();
+        out.resize(2 * padded, 0.0);
+        let (s, t) = out.split_at_mut(padded);
+        kernel::scores(&self.cols, self.stride, &self.denom, &self.recip, a, s, t);
+        for j in 0..n {
+            s[j] /= self.denom[j];
+        }
+        out.truncate(n);
+        Ok(())
+    }
+
     /// Test mode for a batch: `out[i]` is what [`FuzzyArt::choose`] returns for row `i` of `inputs`, bit for bit
     /// (same category, same ties to the lowest index, same `T_J`), several times faster.
     ///

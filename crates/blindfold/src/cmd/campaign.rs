@@ -121,7 +121,10 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     }
     if args.bench {
         for (n, decisions) in [(12usize, 20_000usize), (1_000, 20_000), (100_000, 2_000)] {
-            println!("decision latency {}", blindfold_nnc::bench::decision_latency(n, decisions, args.seed)?);
+            println!(
+                "decision latency {}",
+                blindfold_nnc::bench::decision_latency_with(&cfg, n, decisions, args.seed)?
+            );
         }
     }
     let failed: Vec<usize> = record.insertions.iter().filter(|r| !r.success).map(|r| r.index).collect();

@@ -74,8 +74,18 @@ pub enum CellError {
     #[error("unsupported trial setup: {0}")]
     Unsupported(String),
     /// I/O error on a link to a device.
+    ///
+    /// The message includes the I/O error's, so the I/O error is not also the
+    /// [`source`](std::error::Error::source) (an error chain printed it twice when it was both). Cell errors are
+    /// kept as text (`Outcome::CellFault`, a latched fault): their message has to be complete on its own.
     #[error("I/O error: {0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
+}
+
+impl From<std::io::Error> for CellError {
+    fn from(e: std::io::Error) -> Self {
+        CellError::Io(e)
+    }
 }
 
 /// A robot arm that executes small relative Cartesian motions of its tool.
@@ -243,6 +253,15 @@ impl<T: Workcell + ?Sized> Workcell for &mut T {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_io_cell_error_prints_its_cause_once() {
+        use std::error::Error as _;
+        let e = CellError::from(std::io::Error::new(std::io::ErrorKind::ConnectionRefused, "refused by peer"));
+        assert_eq!(e.to_string(), "I/O error: refused by peer");
+        // The message already has it: a source too would print it twice in every error chain.
+        assert!(e.source().is_none());
+    }
 
     #[test]
     fn trial_setup_converts_user_units_to_si() {

@@ -9,7 +9,7 @@ use blindfold_core::CellError;
 #[non_exhaustive]
 pub enum NetFtError {
     /// Socket error.
-    #[error("Net F/T socket: {0}")]
+    #[error("Net F/T socket")]
     Io(#[from] std::io::Error),
     /// A malformed datagram (counted and dropped by the receiver).
     #[error(transparent)]

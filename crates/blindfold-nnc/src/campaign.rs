@@ -161,7 +161,7 @@ pub enum CampaignError {
     #[error(transparent)]
     Ekb(#[from] EkbError),
     /// The cell could not set up a trial.
-    #[error("insertion {index}: setting up the trial: {source}")]
+    #[error("insertion {index}: setting up the trial")]
     Setup {
         /// Insertion.
         index: usize,

@@ -26,7 +26,7 @@ pub enum ConfigError {
         message: String,
     },
     /// The file cannot be read.
-    #[error("reading configuration {path}: {source}")]
+    #[error("reading configuration {path}")]
     Io {
         /// The file.
         path: String,

@@ -32,7 +32,7 @@ pub const EKB_FORMAT: &str = "blindfold-ekb";
 #[non_exhaustive]
 pub enum EkbError {
     /// I/O error.
-    #[error("EKB {path}: {source}")]
+    #[error("EKB {path}")]
     Io {
         /// The file.
         path: PathBuf,

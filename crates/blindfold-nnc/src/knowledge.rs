@@ -25,7 +25,7 @@ pub const SHIPPED_PKB_JSON: &str = include_str!("../../../data/pkb.json");
 #[non_exhaustive]
 pub enum KnowledgeError {
     /// The network rejected an input or has no category.
-    #[error("network: {0}")]
+    #[error(transparent)]
     Network(#[from] ArtmapError),
     /// A PKB file is malformed.
     #[error("PKB {origin}: {reason}")]
@@ -52,7 +52,7 @@ pub enum KnowledgeError {
         torque_nm: f64,
     },
     /// I/O error on a PKB file.
-    #[error("PKB {path}: {source}")]
+    #[error("PKB {path}")]
     Io {
         /// The file.
         path: String,

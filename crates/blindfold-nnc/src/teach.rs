@@ -45,7 +45,7 @@ use blindfold_core::{Axis, CellError, Geometry, PoseIncrement, PrimitiveMotion, 
 #[non_exhaustive]
 pub enum TeachError {
     /// The cell reported an error.
-    #[error("teaching {motion}: {what}: {source}")]
+    #[error("teaching {motion}: {what}")]
     Cell {
         /// The pattern being taught.
         motion: PrimitiveMotion,
@@ -55,7 +55,7 @@ pub enum TeachError {
         source: CellError,
     },
     /// A reading could not be scaled (out of range).
-    #[error("teaching {motion}: {source}")]
+    #[error("teaching {motion}")]
     Pattern {
         /// The pattern being taught.
         motion: PrimitiveMotion,

@@ -40,7 +40,7 @@ pub enum RsiError {
     #[error(transparent)]
     Config(#[from] ConfigError),
     /// Socket error.
-    #[error("RSI socket: {0}")]
+    #[error("RSI socket")]
     Io(#[from] std::io::Error),
     /// A datagram could not be parsed (counted and ignored by the streamer).
     #[error(transparent)]

@@ -186,6 +186,21 @@ pub enum ContactState {
     Inserted,
 }
 
+/// In words, for people (`on the top face`, not `TopFace`).
+impl std::fmt::Display for ContactState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ContactState::Free => "free (no contact)",
+            ContactState::Chamfer => "on the chamfer",
+            ContactState::TopFace => "on the top face",
+            ContactState::OnePoint => "in the hole, one-point contact",
+            ContactState::TwoPoint => "in the hole, two-point contact",
+            ContactState::Jammed => "jammed",
+            ContactState::Inserted => "inserted",
+        })
+    }
+}
+
 /// What really happened in a trial, for evaluation only.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GroundTruth {
@@ -253,6 +268,13 @@ impl<T: Workcell + ?Sized> Workcell for &mut T {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn contact_states_display_in_words_not_debug_form() {
+        assert_eq!(ContactState::TopFace.to_string(), "on the top face");
+        assert_eq!(ContactState::TwoPoint.to_string(), "in the hole, two-point contact");
+        assert_eq!(ContactState::Inserted.to_string(), "inserted");
+    }
 
     #[test]
     fn an_io_cell_error_prints_its_cause_once() {

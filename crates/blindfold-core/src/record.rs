@@ -92,6 +92,24 @@ pub enum Outcome {
     },
 }
 
+/// In words, for people: `step budget of 300 motions exhausted`, not the `Debug` form
+/// `StepBudgetExhausted { budget: 300 }`. Forces are in the controller's units (N-equivalent, eq. 2).
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Outcome::Inserted => f.write_str("inserted"),
+            Outcome::ErrorZone { force, limit } => {
+                write!(f, "stopped in the error zone (F = {force:.2} N >= limit {limit:.2} N)")
+            }
+            Outcome::StepBudgetExhausted { budget } => write!(f, "step budget of {budget} motions exhausted"),
+            Outcome::CellFault(m) => write!(f, "cell fault: {m}"),
+            Outcome::LimitCycle { visits, recoveries } => {
+                write!(f, "stuck in a limit cycle (the same pose {visits} times, {recoveries} recoveries tried)")
+            }
+        }
+    }
+}
+
 /// One insertion of a campaign (a row of Table 1 plus its trace).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InsertionRecord {
@@ -182,4 +200,30 @@ pub struct CampaignRecord {
     pub learned: Vec<PatternRecord>,
     /// The insertions, in order.
     pub insertions: Vec<InsertionRecord>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn outcomes_display_in_words_not_debug_form() {
+        let cases = [
+            (Outcome::Inserted, "inserted"),
+            (
+                Outcome::ErrorZone { force: 12.345, limit: 10.0 },
+                "stopped in the error zone (F = 12.35 N >= limit 10.00 N)",
+            ),
+            (Outcome::StepBudgetExhausted { budget: 300 }, "step budget of 300 motions exhausted"),
+            (Outcome::CellFault("sensor saturated".into()), "cell fault: sensor saturated"),
+            (
+                Outcome::LimitCycle { visits: 4, recoveries: 2 },
+                "stuck in a limit cycle (the same pose 4 times, 2 recoveries tried)",
+            ),
+        ];
+        for (o, want) in cases {
+            assert_eq!(o.to_string(), want);
+            assert!(!o.to_string().contains('{'), "{o}");
+        }
+    }
 }

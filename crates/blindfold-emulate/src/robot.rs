@@ -112,6 +112,25 @@ pub enum StopReason {
     Socket(String),
 }
 
+/// In words, for the end-of-session message (`too many late replies (100)`, not
+/// `TooManyLate { late: 100 }`).
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::Running => f.write_str("still running"),
+            StopReason::CyclesDone => f.write_str("the requested number of cycles is done"),
+            StopReason::DurationElapsed => f.write_str("the requested duration elapsed"),
+            StopReason::Requested => f.write_str("stopped on request"),
+            StopReason::TooManyLate { late } => write!(f, "too many late replies ({late})"),
+            StopReason::CorrectionLimit { component, value, limit } => {
+                write!(f, "correction {component} = {value} beyond the limit {limit} per cycle (mm or degrees)")
+            }
+            StopReason::CellFault(m) => write!(f, "cell fault: {m}"),
+            StopReason::Socket(m) => write!(f, "socket error: {m}"),
+        }
+    }
+}
+
 /// What the robot emulator observed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotEmulatorReport {
@@ -416,5 +435,18 @@ fn record(
         r.moving_cycles += 1;
         let (a, c) = (r.applied.to_array(), c.to_array());
         r.applied = Cartesian::from_array(std::array::from_fn(|i| a[i] + c[i]));
+    }
+}
+
+#[cfg(test)]
+mod stop_reason_tests {
+    use super::StopReason;
+
+    #[test]
+    fn stop_reasons_display_in_words_not_debug_form() {
+        assert_eq!(StopReason::TooManyLate { late: 100 }.to_string(), "too many late replies (100)");
+        assert_eq!(StopReason::CyclesDone.to_string(), "the requested number of cycles is done");
+        let limit = StopReason::CorrectionLimit { component: "X", value: 1.5, limit: 1.0 };
+        assert_eq!(limit.to_string(), "correction X = 1.5 beyond the limit 1 per cycle (mm or degrees)");
     }
 }

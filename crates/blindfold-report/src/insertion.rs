@@ -53,15 +53,9 @@ pub(crate) fn error_steps(ins: &InsertionRecord) -> Vec<usize> {
     steps
 }
 
-/// A short description of an outcome.
+/// A short description of an outcome: its `Display`, one wording for the CLI and the report.
 pub(crate) fn outcome_text(o: &Outcome) -> String {
-    match o {
-        Outcome::Inserted => "inserted".to_string(),
-        Outcome::ErrorZone { force, limit } => format!("error-zone stop (F = {force:.2} >= limit {limit:.2})"),
-        Outcome::StepBudgetExhausted { budget } => format!("step budget of {budget} exhausted"),
-        Outcome::CellFault(m) => format!("cell fault: {m}"),
-        _ => "other outcome".to_string(),
-    }
+    o.to_string()
 }
 
 /// The title of an insertion figure.

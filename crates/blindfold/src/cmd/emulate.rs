@@ -198,7 +198,7 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     let s = sensor.stop();
     let gt = cell.lock().map_err(|_| anyhow::anyhow!("cell lock poisoned"))?.ground_truth();
     eprintln!(
-        "robot stopped after {:.1} s: {:?}; {} cycles, {} late, {} stale, {} moving; round trip p50 {:?} p99 {:?} max {:?}",
+        "robot stopped after {:.1} s: {}; {} cycles, {} late, {} stale, {} moving; round trip p50 {:?} p99 {:?} max {:?}",
         t0.elapsed().as_secs_f64(),
         r.stop,
         r.cycles,
@@ -215,7 +215,7 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     );
     if let Some(g) = gt {
         eprintln!(
-            "peg: depth {:.2} mm, {:?}, peak contact force {:.1} N",
+            "peg: depth {:.2} mm, {}, peak contact force {:.1} N",
             g.depth_m * 1e3,
             g.state,
             g.peak_contact_force_n
@@ -225,7 +225,7 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
         StopReason::CyclesDone | StopReason::DurationElapsed | StopReason::Requested => Ok(()),
         // The PC going away is the normal end of a session: the robot stops on late replies.
         StopReason::TooManyLate { .. } => Ok(()),
-        other => bail!("the robot stopped: {other:?}"),
+        other => bail!("the robot stopped: {other}"),
     }
 }
 
@@ -255,6 +255,6 @@ fn bench(args: &EmulateArgs) -> anyhow::Result<()> {
         us(r.round_trip[2])
     );
     println!("motions streamed  {} ({} moving cycles)", r.motions, r.pc.moving_cycles);
-    println!("stop              {:?}", r.stop);
+    println!("stop              {}", r.stop);
     Ok(())
 }

@@ -53,9 +53,18 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`blindfold ekb show FILE | head -1`): it had what it wanted, so this is not a
+        // failure; end quietly, with no panic and no error text.
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// Whether `e` is, or was caused by, a write to a closed pipe. Rust ignores SIGPIPE, so the write
+/// returns `EPIPE`; the commands write long output with `writeln!` and propagate it here.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe))
 }

@@ -1,7 +1,9 @@
 //! What the binary tells people: errors with each cause once, outcomes in words, quiet ends when
 //! the reader of a pipe goes away.
 
-use std::process::{Command, Output};
+use std::io::Read as _;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
 
 fn blindfold() -> Command {
     Command::new(env!("CARGO_BIN_EXE_blindfold"))
@@ -13,6 +15,87 @@ fn run(cmd: &mut Command) -> Output {
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
+}
+
+/// Runs `cmd` with stdout into a pipe whose reader takes the first line and closes it, like
+/// `cmd | head -1`; returns the exit status, the line and stderr.
+fn run_into_closed_pipe(cmd: &mut Command) -> (std::process::ExitStatus, String, String) {
+    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("the binary runs");
+    let mut stdout = child.stdout.take().unwrap();
+    let mut first = Vec::new();
+    let mut byte = [0u8; 1];
+    while stdout.read(&mut byte).unwrap() == 1 && byte[0] != b'\n' {
+        first.push(byte[0]);
+    }
+    drop(stdout);
+    let mut stderr = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut stderr).unwrap();
+    (child.wait().unwrap(), text(&first), stderr)
+}
+
+/// An EKB with 3,000 learned patterns: `ekb show` writes about 250 KB, far more than a pipe buffer holds, so the
+/// reader closes the pipe while the binary is still writing.
+fn long_ekb(dir: &Path) -> std::path::PathBuf {
+    use blindfold_core::PrimitiveMotion;
+    use blindfold_core::record::{PatternRecord, Provenance};
+    use blindfold_nnc::{Ekb, Knowledge, NncConfig, Pkb};
+    let cfg = NncConfig::default();
+    let learned = (0..3000)
+        .map(|k| {
+            let v = |i: usize| 0.05 + 0.9 * ((k * (i + 7) * 2_654_435_761usize) % 1000) as f64 / 1000.0;
+            PatternRecord {
+                pattern: std::array::from_fn(v),
+                motion: PrimitiveMotion::ALL[k % 12],
+                step_fraction: 1.0,
+                depth_steps: None,
+                provenance: Provenance::Learned {
+                    insertion: 1 + k / 10,
+                    geometry: blindfold_core::Geometry::Square,
+                    step: k % 10,
+                },
+            }
+        })
+        .collect();
+    let knowledge = Knowledge::from_pairs(Pkb::shipped().unwrap().records(), learned, cfg.network()).unwrap();
+    let ekb = dir.join("e.ekb");
+    Ekb { insertions_completed: 300, knowledge }.save(&ekb).unwrap();
+    ekb
+}
+
+#[test]
+fn ekb_show_into_a_closed_pipe_exits_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let ekb = long_ekb(dir.path());
+    let mut cmd = blindfold();
+    cmd.arg("ekb").arg("show").arg(&ekb);
+    let (status, first, stderr) = run_into_closed_pipe(&mut cmd);
+    assert!(first.contains("insertions"), "{first}");
+    assert!(status.success(), "{status}: {stderr}");
+    assert_eq!(stderr, "", "no panic and no error text");
+}
+
+#[test]
+fn artmap_predict_into_a_closed_pipe_exits_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let train = dir.path().join("train.csv");
+    std::fs::write(&train, "x,y,label\n0.1,0.1,0\n0.9,0.9,1\n").unwrap();
+    let model = dir.path().join("m.json");
+    let out = run(blindfold().args(["artmap", "fit", "--train"]).arg(&train).arg("--model").arg(&model));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // 200,000 rows: megabytes of predictions, far beyond a pipe's buffer.
+    let mut body = String::from("x,y\n");
+    for i in 0..200_000 {
+        let v = (i % 1000) as f64 / 1000.0;
+        body.push_str(&format!("{v},{v}\n"));
+    }
+    let input = dir.path().join("in.csv");
+    std::fs::write(&input, body).unwrap();
+    let mut cmd = blindfold();
+    cmd.args(["artmap", "predict", "--model"]).arg(&model).arg("--input").arg(&input);
+    let (status, first, stderr) = run_into_closed_pipe(&mut cmd);
+    assert!(!first.is_empty());
+    assert!(status.success(), "{status}: {stderr}");
+    assert_eq!(stderr, "", "no panic and no error text");
 }
 
 /// The `error:` line of a failed run, checked to name `cause` exactly once.
@@ -46,4 +129,56 @@ fn an_unreadable_ekb_prints_its_cause_once() {
     assert!(stderr.contains("EKB"), "{stderr}");
     let cause = stderr.rsplit(": ").next().unwrap().trim().to_string();
     assert_cause_once(&out, &cause);
+}
+
+#[test]
+fn a_failed_insertion_says_how_it_ended_in_words() {
+    let dir = tempfile::tempdir().unwrap();
+    // A step budget of exactly the end condition: any alignment motion makes it run out.
+    let text_cfg = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/default.toml"))
+        .unwrap()
+        .replace("step_budget = 300", "step_budget = 50");
+    let cfg = dir.path().join("tight.toml");
+    std::fs::write(&cfg, text_cfg).unwrap();
+    let out = run(blindfold().args(["insert", "--offset", "-2.5,-2.5,0", "--config"]).arg(&cfg));
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(!out.status.success(), "{stdout}");
+    assert!(stdout.contains("outcome            step budget of 50 motions exhausted"), "{stdout}");
+    assert!(stderr.contains("did not succeed: step budget of 50 motions exhausted"), "{stderr}");
+    for debug in ["StepBudgetExhausted", "{ budget", "TopFace", "OnePoint", "TwoPoint", "Chamfer"] {
+        assert!(!stdout.contains(debug) && !stderr.contains(debug), "{debug}: {stdout}{stderr}");
+    }
+    let out = run(blindfold().args(["campaign", "--protocol", "random", "--insertions", "2", "--config"]).arg(&cfg));
+    let stderr = text(&out.stderr);
+    assert!(stderr.contains("did not succeed (#") && stderr.contains("motions exhausted"), "{stderr}");
+    assert!(!stderr.contains("StepBudgetExhausted"), "{stderr}");
+}
+
+/// An insertion that learns: the paper's controller trains every pair that meets eq. 1 (the default one learns only
+/// corrections, and none at this offset).
+const LEARNS: &[&str] = &[
+    "insert",
+    "--offset",
+    "-2.5,-2.5,0",
+    "--config",
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/paper.toml"),
+];
+
+#[test]
+fn insert_without_ekb_says_the_learned_pairs_were_discarded() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(blindfold().args(LEARNS).current_dir(dir.path()));
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(out.status.success(), "{stdout}{stderr}");
+    assert!(!stdout.contains("new patterns       0"), "this offset learns: {stdout}");
+    let notes: Vec<&str> = stderr.lines().filter(|l| l.contains("discarded")).collect();
+    assert_eq!(notes.len(), 1, "{stderr}");
+    assert!(notes[0].contains("--ekb FILE"), "{stderr}");
+    // With --ekb they are kept, and nothing is said.
+    let out = run(blindfold().args(LEARNS).arg("--ekb").arg(dir.path().join("e.ekb")));
+    assert!(out.status.success());
+    assert!(!text(&out.stderr).contains("discarded"), "{}", text(&out.stderr));
+    // Learning off: nothing learned, nothing to say.
+    let out = run(blindfold().args(LEARNS).args(["--learning", "off"]));
+    assert!(!text(&out.stderr).contains("discarded"), "{}", text(&out.stderr));
 }

@@ -6,6 +6,7 @@ use super::pkb::{load_config, load_pkb};
 use blindfold_core::paper::TABLE1;
 use blindfold_core::record::{CampaignRecord, InsertionRecord};
 use blindfold_nnc::{CampaignOptions, Protocol, RandomSpec, run_campaign};
+use std::io::Write as _;
 use std::path::PathBuf;
 
 /// Which protocol.
@@ -110,42 +111,65 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
         bar.inc(1);
     })?;
     bar.finish_and_clear();
-    print_table(&record, args.protocol == ProtocolKind::Table1);
+    // The files first: a reader that closes stdout early (`| head`) must not cost the record or the report.
+    let mut wrote = Vec::new();
     if let Some(path) = &args.json {
         super::write_atomic(path, (serde_json::to_string_pretty(&record)? + "\n").as_bytes())?;
-        println!("wrote {}", path.display());
+        wrote.push(format!("wrote {}", path.display()));
     }
     if let Some(dir) = &args.report {
         let summary = blindfold_report::render_report(&record, dir)?;
-        println!("report: {}", summary.index.display());
+        wrote.push(format!("report: {}", summary.index.display()));
     }
-    if args.bench {
-        for (n, decisions) in [(12usize, 20_000usize), (1_000, 20_000), (100_000, 2_000)] {
-            println!("decision latency {}", blindfold_nnc::bench::decision_latency(n, decisions, args.seed)?);
+    let printed = (|| -> anyhow::Result<()> {
+        print_table(&record, args.protocol == ProtocolKind::Table1)?;
+        let mut out = std::io::stdout().lock();
+        for line in wrote {
+            writeln!(out, "{line}")?;
         }
+        if args.bench {
+            for (n, decisions) in [(12usize, 20_000usize), (1_000, 20_000), (100_000, 2_000)] {
+                writeln!(out, "decision latency {}", blindfold_nnc::bench::decision_latency(n, decisions, args.seed)?)?;
+            }
+        }
+        Ok(())
+    })();
+    // A failed insertion is the exit status even when stdout was closed early.
+    if let Some(failures) = failure_summary(&record) {
+        anyhow::bail!(failures);
     }
-    let failed: Vec<usize> = record.insertions.iter().filter(|r| !r.success).map(|r| r.index).collect();
-    if !failed.is_empty() {
-        anyhow::bail!("insertions {failed:?} did not succeed");
-    }
-    Ok(())
+    printed
+}
+
+/// `None` when every insertion succeeded; else which ones failed and how, in words.
+fn failure_summary(record: &CampaignRecord) -> Option<String> {
+    let failed: Vec<String> =
+        record.insertions.iter().filter(|r| !r.success).map(|r| format!("#{}: {}", r.index, r.outcome)).collect();
+    (!failed.is_empty()).then(|| {
+        format!("{} of {} insertions did not succeed ({})", failed.len(), record.insertions.len(), failed.join("; "))
+    })
 }
 
 fn motions(r: &InsertionRecord) -> String {
     r.learned_motions.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")
 }
 
-fn print_table(record: &CampaignRecord, with_paper: bool) {
+/// One line per insertion (a random campaign may have thousands): written with `writeln!` so a closed pipe ends the
+/// command quietly instead of panicking.
+fn print_table(record: &CampaignRecord, with_paper: bool) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
     let paper = |i: usize| if with_paper { TABLE1.get(i) } else { None };
-    println!(
+    writeln!(
+        out,
         "Campaign `{}` (seed {}): ours | paper (Lopez-Juarez & Howarth, Table 1). Time: ours = controller only, ms;",
         record.protocol, record.seed
-    );
-    println!("paper = s on a 100 MHz Pentium. Alignment = motions other than Z-.");
-    println!(
+    )?;
+    writeln!(out, "paper = s on a 100 MHz Pentium. Alignment = motions other than Z-.")?;
+    writeln!(
+        out,
         "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>13} {:<4} {:<22} paper comments",
         "#", "geometry", "offset (mm,mm,deg)", "learn", "new", "align", "total", "time ms|s", "ok", "learned (ours)",
-    );
+    )?;
     for (i, r) in record.insertions.iter().enumerate() {
         let p = paper(i);
         let pair = |ours: usize, theirs: Option<usize>| match theirs {
@@ -156,7 +180,8 @@ fn print_table(record: &CampaignRecord, with_paper: bool) {
             Some(p) => format!("{:>6.3} | {:<4.2}", r.processing_time_s * 1e3, p.processing_time_s),
             None => format!("{:>6.3}", r.processing_time_s * 1e3),
         };
-        println!(
+        writeln!(
+            out,
             "{:>3} {:<15} {:<20} {:<5} {:>9} {:>9} {:>9} {:>13} {:<4} {:<22} {}",
             r.index,
             r.geometry.name(),
@@ -169,14 +194,16 @@ fn print_table(record: &CampaignRecord, with_paper: bool) {
             if r.success { "yes" } else { "NO" },
             motions(r),
             p.map(|p| p.comments).unwrap_or(""),
-        );
+        )?;
     }
     let total_time: f64 = record.insertions.iter().map(|r| r.processing_time_s).sum();
     let ok = record.insertions.iter().filter(|r| r.success).count();
-    println!(
+    writeln!(
+        out,
         "{ok}/{} inserted; {} patterns learned; controller time {:.2} ms in total",
         record.insertions.len(),
         record.learned.len(),
         total_time * 1e3
-    );
+    )?;
+    Ok(())
 }

@@ -6,6 +6,7 @@ use anyhow::Context as _;
 use blindfold_core::record::InsertionRecord;
 use blindfold_core::{Geometry, TrialSetup};
 use blindfold_nnc::{Controller, Ekb, InsertionMeta, Knowledge};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// On or off.
@@ -95,29 +96,44 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.json {
         super::write_atomic(path, (serde_json::to_string_pretty(&record)? + "\n").as_bytes())?;
     }
-    print_summary(&record);
-    if record.success { Ok(()) } else { anyhow::bail!("the insertion did not succeed: {:?}", record.outcome) }
+    let printed = print_summary(&record);
+    if args.ekb.is_none() && record.new_patterns > 0 {
+        eprintln!(
+            "note: the {} pattern-motion pair(s) learned were discarded; give --ekb FILE to keep them for the next \
+             insertion",
+            record.new_patterns
+        );
+    }
+    // A failed insertion is the exit status even when stdout was closed early.
+    if !record.success {
+        anyhow::bail!("the insertion did not succeed: {}", record.outcome);
+    }
+    Ok(printed?)
 }
 
-fn print_summary(r: &InsertionRecord) {
+fn print_summary(r: &InsertionRecord) -> std::io::Result<()> {
     let learned: Vec<&str> = r.learned_motions.iter().map(|m| m.name()).collect();
-    println!(
-        "insertion {} ({}, offset {:?} mm, {} deg, learning {})",
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "insertion {} ({}, offset {:.2}, {:.2} mm, {} deg, learning {})",
         r.index,
         r.geometry,
-        r.offset_mm,
+        r.offset_mm[0],
+        r.offset_mm[1],
         r.offset_deg,
         if r.learning { "on" } else { "off" }
-    );
-    println!("  outcome            {:?}", r.outcome);
-    println!("  new patterns       {} {}", r.new_patterns, learned.join(", "));
-    println!("  alignment motions  {}", r.alignment_motions);
-    println!("  total motions      {}", r.total_motions);
-    println!("  processing time    {:.3} ms (controller only)", r.processing_time_s * 1e3);
-    println!("  peak F             {:.2} N", r.peak_force_n);
+    )?;
+    writeln!(out, "  outcome            {}", r.outcome)?;
+    writeln!(out, "  new patterns       {} {}", r.new_patterns, learned.join(", "))?;
+    writeln!(out, "  alignment motions  {}", r.alignment_motions)?;
+    writeln!(out, "  total motions      {}", r.total_motions)?;
+    writeln!(out, "  processing time    {:.3} ms (controller only)", r.processing_time_s * 1e3)?;
+    writeln!(out, "  peak F             {:.2} N", r.peak_force_n)?;
     if let Some(gt) = &r.ground_truth {
-        println!("  ground truth       depth {:.2} mm, {:?}", gt.depth_m * 1e3, gt.state);
+        writeln!(out, "  ground truth       depth {:.2} mm, {}", gt.depth_m * 1e3, gt.state)?;
     }
+    Ok(())
 }
 
 /// Writes one CSV row per step.

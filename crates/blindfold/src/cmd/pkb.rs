@@ -4,6 +4,7 @@
 use super::cell::{CellArgs, open_cell};
 use anyhow::Context as _;
 use blindfold_nnc::{NncConfig, Pkb, teach_pkb};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `blindfold pkb` subcommands.
@@ -71,7 +72,7 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
             if args.single_component {
                 let pkb = blindfold_nnc::teach::single_component_pkb(&cfg);
                 super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
-                print_pkb(&pkb);
+                print_pkb(&pkb)?;
                 println!("wrote {}", args.output.display());
                 return Ok(());
             }
@@ -83,7 +84,7 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
             };
             let pkb = teach_pkb(&mut cell, &cfg, args.seed, &source).context("teaching the PKB")?;
             super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
-            print_pkb(&pkb);
+            print_pkb(&pkb)?;
             println!("wrote {}", args.output.display());
             Ok(())
         }
@@ -92,17 +93,19 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
                 None => Pkb::shipped()?,
                 Some(p) => Pkb::from_file(p)?,
             };
-            print_pkb(&pkb);
+            print_pkb(&pkb)?;
             Ok(())
         }
     }
 }
 
-fn print_pkb(pkb: &Pkb) {
-    println!("PKB ({}): pattern - 0.5 per component (0.5 = no load; ±0.5 = the sensor range)", pkb.source);
-    println!("{:>5}  {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}  taught by", "PM", "fx", "fy", "fz", "mx", "my", "mz");
+fn print_pkb(pkb: &Pkb) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "PKB ({}): pattern - 0.5 per component (0.5 = no load; ±0.5 = the sensor range)", pkb.source)?;
+    writeln!(out, "{:>5}  {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}  taught by", "PM", "fx", "fy", "fz", "mx", "my", "mz")?;
     for e in &pkb.entries {
         let p: Vec<String> = e.pattern.iter().map(|v| format!("{:+7.3}", v - 0.5)).collect();
-        println!("{:>5}  {}  {}", e.motion.name(), p.join(" "), e.taught_by);
+        writeln!(out, "{:>5}  {}  {}", e.motion.name(), p.join(" "), e.taught_by)?;
     }
+    Ok(())
 }

@@ -15,6 +15,15 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+/// A length in metres as millimetres for a message: the simulator's API is in SI units, but people give
+/// and read lengths in mm (the CLI, the records). Rounded to 1 um, trailing zeros dropped (`16.5`, not
+/// `16.500000000000004`).
+fn mm(m: f64) -> String {
+    let s = format!("{:.3}", m * 1e3);
+    let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.') } else { &s };
+    if s == "-0" { "0".to_string() } else { s.to_string() }
+}
+
 /// Standard gravity, m/s^2.
 const GRAVITY_M_S2: f64 = 9.806_65;
 /// Deepest halving of a sub-step that does not converge (1/2^6 of the sub-step).
@@ -523,8 +532,9 @@ impl SimCell {
         let peg_length_m = self.config.parts.peg_length_m;
         if -pose.z_m > peg_length_m {
             return Err(SimError::InvalidPose(format!(
-                "tip depth {} m is more than the peg's length {peg_length_m} m: the gripper would enter the block",
-                -pose.z_m
+                "tip depth {} mm is more than the peg's length {} mm: the gripper would enter the block",
+                mm(-pose.z_m),
+                mm(peg_length_m)
             )));
         }
         self.begin_trial(&TrialSetup { geometry: self.geometry, dx_m: 0.0, dy_m: 0.0, drz_rad: 0.0, seed })?;
@@ -602,8 +612,10 @@ impl SimCell {
         let side = 2.0 * half + 1.0;
         if side * side > MAX_SWEEP_POINTS as f64 {
             return Err(SimError::InvalidPose(format!(
-                "a sweep of range {range_m} m in steps of {step_m} m is {side} x {side} points; at most \
-                 {MAX_SWEEP_POINTS} (use a larger step)"
+                "a sweep of range {} mm in steps of {} mm is {side} x {side} points; at most \
+                 {MAX_SWEEP_POINTS} (use a larger step)",
+                mm(range_m),
+                mm(step_m)
             )));
         }
         let n = half as i64;
@@ -704,8 +716,11 @@ impl Workcell for SimCell {
         let limit = self.config.parts.chamfer_width_m + 0.5 * self.config.parts.peg_size_m;
         if setup.dx_m.hypot(setup.dy_m) > limit {
             return Err(CellError::Unsupported(format!(
-                "offset ({}, {}) m is farther than {limit} m from the hole: the peg would start off the block's chamfer",
-                setup.dx_m, setup.dy_m
+                "offset ({} mm, {} mm) is farther than {} mm from the hole: the peg would start off the block's \
+                 chamfer",
+                mm(setup.dx_m),
+                mm(setup.dy_m),
+                mm(limit)
             )));
         }
         let Some(slot) = known_slot(setup.geometry) else {

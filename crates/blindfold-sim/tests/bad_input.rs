@@ -73,3 +73,19 @@ fn sweep_noise_is_independent_per_point_and_reproducible() {
     assert_eq!(c.probe(&pose).unwrap(), c.probe_seeded(&pose, 0).unwrap());
     assert_ne!(c.probe_seeded(&pose, 1).unwrap().wrench, c.probe_seeded(&pose, 0).unwrap().wrench);
 }
+
+#[test]
+fn out_of_reach_offsets_and_depths_are_reported_in_millimetres() {
+    use blindfold_core::{Geometry, TrialSetup, Workcell as _};
+    let mut c = cell();
+    let far = TrialSetup::from_mm_deg(Geometry::Circular, [50.0, 0.0], 0.0, 1);
+    let err = c.begin_trial(&far).unwrap_err().to_string();
+    // Used to be "offset (0.05, 0) m is farther than 0.0165 m": the user gave millimetres.
+    assert!(err.contains("offset (50 mm, 0 mm) is farther than"), "{err}");
+    assert!(err.contains(" mm from the hole"), "{err}");
+    assert!(!err.contains("0.05"), "{err}");
+    let err = c.probe(&Pose { z_m: -1.0, ..Pose::default() }).unwrap_err().to_string();
+    assert!(err.contains("tip depth 1000 mm is more than the peg's length"), "{err}");
+    let err = c.sweep(2e-3, 1.0, 1e-6, 0.0, 0).unwrap_err().to_string();
+    assert!(err.contains("range 1000 mm in steps of 0.001 mm"), "{err}");
+}

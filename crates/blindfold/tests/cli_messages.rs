@@ -182,3 +182,16 @@ fn insert_without_ekb_says_the_learned_pairs_were_discarded() {
     let out = run(blindfold().args(LEARNS).args(["--learning", "off"]));
     assert!(!text(&out.stderr).contains("discarded"), "{}", text(&out.stderr));
 }
+
+#[test]
+fn pkb_teach_without_output_is_refused_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    let out = run(blindfold().args(["pkb", "teach", "--single-component"]).current_dir(dir.path()));
+    assert!(!out.status.success());
+    assert!(text(&out.stderr).contains("--output"), "{}", text(&out.stderr));
+    assert!(!dir.path().join("data/pkb.json").exists(), "the shipped PKB's path is not written by default");
+    let out = run(blindfold().args(["pkb", "teach", "--single-component", "-o", "mine.json"]).current_dir(dir.path()));
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(dir.path().join("mine.json").is_file());
+}

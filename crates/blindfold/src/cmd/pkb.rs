@@ -12,9 +12,13 @@ use std::path::{Path, PathBuf};
 #[allow(clippy::large_enum_variant)] // Parsed once per process; boxing buys nothing.
 pub enum PkbCommand {
     /// Teach the 12-pattern PKB on a cell by pressing the peg against the parts (section 5.1).
-    /// `blindfold pkb teach` regenerates the default PKB shipped as data/pkb.json.
+    /// `blindfold pkb teach -o data/pkb.json` regenerates the default PKB shipped with the source.
+    #[command(after_help = "Examples:\n  \
+        blindfold pkb teach -o pkb.json                          # teach on the simulator\n  \
+        blindfold pkb teach --single-component -o pkb-fig6.json  # the idealised PKB of Figs. 6-7")]
     Teach(TeachArgs),
     /// Print a PKB (default: the embedded one) like the paper's Fig. 7.
+    #[command(after_help = "Example:\n  blindfold pkb show pkb.json")]
     Show {
         /// PKB file; the embedded default when absent.
         file: Option<PathBuf>,
@@ -24,8 +28,9 @@ pub enum PkbCommand {
 /// Arguments of `blindfold pkb teach`.
 #[derive(Debug, clap::Args)]
 pub struct TeachArgs {
-    /// Where to write the PKB.
-    #[arg(long, short, default_value = "data/pkb.json")]
+    /// Where to write the PKB. Required: there is no default, so a teach never overwrites the
+    /// shipped data/pkb.json unless asked to (`-o data/pkb.json`).
+    #[arg(long, short, value_name = "FILE.json")]
     pub output: PathBuf,
     /// Controller configuration (TOML); the defaults when absent.
     #[arg(long, value_name = "FILE.toml")]

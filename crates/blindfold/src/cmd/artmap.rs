@@ -4,7 +4,12 @@
 //!
 //! CSV format: a header row, then one row per sample; every column but the last is a feature in [0, 1], the last
 //! is an integer class label. Values are never rescaled or clipped: a value outside [0, 1] is an error naming its
-//! line and column.
+//! line and column. A file without a header row needs `--no-header`: a first row made only of numbers is refused
+//! without it, because reading it as a header would silently drop a sample.
+//!
+//! `predict` writes one row per input: `row` (1-based, data rows only), `label` (the predicted class), `category`
+//! (the winning ARTa category J, 0-based) and `match`: the choice value `T_J = |I ^ w_J| / (alpha + |w_J|)` of
+//! that category (eq. 2 of the 1992 paper; higher = closer), not the vigilance match `|I ^ w_J| / |I|`.
 
 use super::write_atomic;
 use anyhow::{Context as _, bail};
@@ -60,6 +65,10 @@ pub struct FitArgs {
     /// Training data: header row, features in [0, 1], integer label in the last column.
     #[arg(long, value_name = "TRAIN.csv")]
     pub train: PathBuf,
+    /// The CSV has no header row: its first row is data. Without this flag, a first row of
+    /// numbers only is refused rather than dropped as a header.
+    #[arg(long)]
+    pub no_header: bool,
     /// Where to write the model (JSON, written atomically).
     #[arg(long, value_name = "MODEL.json")]
     pub model: PathBuf,
@@ -95,7 +104,12 @@ pub struct PredictArgs {
     /// Data to predict: header row, features in [0, 1], optionally the true label in a last column.
     #[arg(long, value_name = "TEST.csv")]
     pub input: PathBuf,
-    /// Write the predictions here (CSV, header `label`) instead of to stdout.
+    /// The CSV has no header row: its first row is data. Without this flag, a first row of
+    /// numbers only is refused rather than dropped as a header.
+    #[arg(long)]
+    pub no_header: bool,
+    /// Write the predictions here instead of to stdout. CSV with the columns row (1-based),
+    /// label, category (the winning ARTa category) and match (its choice value T_J, eq. 2).
     #[arg(long, value_name = "PRED.csv")]
     pub output: Option<PathBuf>,
 }
@@ -143,17 +157,27 @@ struct Table {
 
 /// Reads a CSV. `features`: the expected number of feature columns (`None`: all columns but the last). A file with
 /// exactly `features` columns has no label; with `features + 1`, the last column is the label.
-fn read_csv(path: &Path, features: Option<usize>) -> anyhow::Result<Table> {
+fn read_csv(path: &Path, features: Option<usize>, no_header: bool) -> anyhow::Result<Table> {
     let name = path.display();
     let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
+        .has_headers(!no_header)
         .trim(csv::Trim::All)
         .from_path(path)
         .with_context(|| format!("opening {name}"))?;
-    let columns = rdr.headers().with_context(|| format!("{name}: reading the header row"))?.len();
+    // Without a header row, the first record gives the column count (and is read again below as data).
+    let first = rdr.headers().with_context(|| format!("{name}: reading the first row"))?.clone();
+    let columns = first.len();
+    if !no_header && columns > 0 && first.iter().all(|f| f.parse::<f64>().is_ok()) {
+        bail!(
+            "{name}: the first row `{}` is all numbers, so it looks like data, not a header: give --no-header if the \
+             file has no header row (or add one)",
+            first.iter().collect::<Vec<_>>().join(",")
+        );
+    }
+    let what = if no_header { "the first row" } else { "the header" };
     let (n_features, has_label) = match features {
         None if columns >= 2 => (columns - 1, true),
-        None => bail!("{name}: the header has {columns} column(s); need at least one feature and a label"),
+        None => bail!("{name}: {what} has {columns} column(s); need at least one feature and a label"),
         Some(f) if columns == f => (f, false),
         Some(f) if columns == f + 1 => (f, true),
         Some(f) => bail!("{name}: {columns} columns, but the model takes {f} features (plus an optional label)"),
@@ -194,7 +218,7 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
         // The library allows it (a no-op), but a user who asks for a model wants one trained.
         bail!("--epochs 0 trains nothing: give at least 1");
     }
-    let table = read_csv(&a.train, None)?;
+    let table = read_csv(&a.train, None, a.no_header)?;
     let labels = table.labels.expect("fit files always have a label column");
     if table.inputs.is_empty() {
         bail!("{}: no training rows", a.train.display());
@@ -221,16 +245,16 @@ fn fit(a: FitArgs) -> anyhow::Result<()> {
 fn predict(a: PredictArgs) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
     let net = SimplifiedArtmap::from_json_str(&text).with_context(|| format!("loading {}", a.model.display()))?;
-    let table = read_csv(&a.input, Some(net.dim()))?;
+    let table = read_csv(&a.input, Some(net.dim()), a.no_header)?;
     // One batch call (bit-identical to one `predict` per row, several times faster).
     let flat: Vec<f64> = table.inputs.concat();
-    let mut predicted = vec![0i64; table.inputs.len()];
-    net.predict_batch(&flat, &mut predicted)?;
-    let mut out = String::from("label\n");
+    let mut choices = vec![fuzzy_artmap::Choice { category: 0, choice: 0.0 }; table.inputs.len()];
+    net.art_a().choose_batch(&flat, &mut choices)?;
+    let mut out = String::from("row,label,category,match\n");
     let mut right = 0usize;
-    for (i, &label) in predicted.iter().enumerate() {
-        out.push_str(&label.to_string());
-        out.push('\n');
+    for (i, c) in choices.iter().enumerate() {
+        let label = net.label(c.category).context("the model has a category without a label")?;
+        out.push_str(&format!("{},{label},{},{}\n", i + 1, c.category, c.choice));
         if let Some(labels) = &table.labels {
             right += usize::from(labels[i] == label);
         }
@@ -307,6 +331,7 @@ mod tests {
     fn fit_args(train: PathBuf, model: PathBuf) -> FitArgs {
         FitArgs {
             train,
+            no_header: false,
             model,
             rho_a_bar: 0.0,
             alpha: 0.001,
@@ -334,11 +359,14 @@ mod tests {
         assert_eq!(net.len(), 2);
         let test = write(dir.path(), "test.csv", "x,y,label\n0.15,0.1,0\n0.85,0.9,1\n");
         let out = dir.path().join("pred.csv");
-        predict(PredictArgs { model: model.clone(), input: test, output: Some(out.clone()) }).unwrap();
-        assert_eq!(std::fs::read_to_string(&out).unwrap(), "label\n0\n1\n");
+        predict(PredictArgs { model: model.clone(), input: test, no_header: false, output: Some(out.clone()) })
+            .unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let labels: Vec<&str> = text.lines().skip(1).map(|l| l.split(',').nth(1).unwrap()).collect();
+        assert_eq!(labels, ["0", "1"], "{text}");
         let unlabelled = write(dir.path(), "u.csv", "x,y\n0.85,0.9\n");
-        predict(PredictArgs { model, input: unlabelled, output: Some(out.clone()) }).unwrap();
-        assert_eq!(std::fs::read_to_string(&out).unwrap(), "label\n1\n");
+        predict(PredictArgs { model, input: unlabelled, no_header: false, output: Some(out.clone()) }).unwrap();
+        assert!(std::fs::read_to_string(&out).unwrap().starts_with("row,label,category,match\n1,1,"));
         // No temporary file is left behind.
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert!(names.iter().all(|n| !n.to_string_lossy().contains(".tmp-")), "{names:?}");
@@ -369,7 +397,8 @@ mod tests {
         let model = dir.path().join("model.json");
         fit(fit_args(train, model.clone())).unwrap();
         let test = write(dir.path(), "test.csv", "a,b,c,d\n0.1,0.1,0.1,0\n");
-        let err = format!("{:#}", predict(PredictArgs { model, input: test, output: None }).unwrap_err());
+        let err =
+            format!("{:#}", predict(PredictArgs { model, input: test, no_header: false, output: None }).unwrap_err());
         assert!(err.contains("4 columns, but the model takes 2 features"), "{err}");
     }
 
@@ -397,6 +426,54 @@ mod tests {
         assert_eq!(accuracy_line(0, 0), "accuracy: n/a (no rows)");
         assert_eq!(accuracy_line(1, 4), "accuracy: 25.00% (1/4)");
         assert_eq!(accuracy_line(4, 4), "accuracy: 100.00% (4/4)");
+    }
+
+    #[test]
+    fn a_headerless_csv_is_refused_instead_of_losing_its_first_row() {
+        let dir = tempfile::tempdir().unwrap();
+        let train = write(dir.path(), "train.csv", "0.1,0.1,0\n0.2,0.15,0\n0.9,0.8,1\n");
+        let model = dir.path().join("model.json");
+        let err = format!("{:#}", fit(fit_args(train.clone(), model.clone())).unwrap_err());
+        assert!(err.contains("first row `0.1,0.1,0` is all numbers") && err.contains("--no-header"), "{err}");
+        assert!(!model.exists());
+        // With --no-header every row is a sample: the first one is not dropped.
+        let table = read_csv(&train, None, true).unwrap();
+        assert_eq!(table.inputs.len(), 3);
+        assert_eq!(table.inputs[0], [0.1, 0.1]);
+        assert_eq!(table.labels.unwrap(), [0, 0, 1]);
+        let mut a = fit_args(train, model.clone());
+        a.no_header = true;
+        fit(a).unwrap();
+        let test = write(dir.path(), "test.csv", "0.15,0.1\n0.85,0.9\n");
+        let out = dir.path().join("pred.csv");
+        let args =
+            |no_header| PredictArgs { model: model.clone(), input: test.clone(), no_header, output: Some(out.clone()) };
+        assert!(format!("{:#}", predict(args(false)).unwrap_err()).contains("--no-header"));
+        predict(args(true)).unwrap();
+        assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 3, "header and both rows");
+    }
+
+    #[test]
+    fn predict_writes_row_label_category_and_match() {
+        let dir = tempfile::tempdir().unwrap();
+        let train = write(dir.path(), "train.csv", "x,y,label\n0.1,0.1,0\n0.9,0.8,1\n");
+        let model = dir.path().join("model.json");
+        fit(fit_args(train, model.clone())).unwrap();
+        let net = SimplifiedArtmap::from_json_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+        let test = write(dir.path(), "test.csv", "x,y\n0.85,0.9\n0.1,0.1\n");
+        let out = dir.path().join("pred.csv");
+        predict(PredictArgs { model, input: test, no_header: false, output: Some(out.clone()) }).unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows[0], ["row", "label", "category", "match"]);
+        for (row, x, label) in [(1usize, [0.85, 0.9], 1i64), (2, [0.1, 0.1], 0)] {
+            let p = net.predict(&x).unwrap();
+            assert_eq!(rows[row][0], row.to_string());
+            assert_eq!(rows[row][1], label.to_string());
+            assert_eq!(rows[row][2], p.category.to_string());
+            // `match` is the choice value T_J of the winning category, exactly.
+            assert_eq!(rows[row][3].parse::<f64>().unwrap(), p.choice, "{text}");
+        }
     }
 
     #[test]

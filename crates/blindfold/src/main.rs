@@ -30,12 +30,26 @@ enum Command {
     #[command(subcommand)]
     Ekb(cmd::ekb::EkbCommand),
     /// Run a campaign of insertions (default: the paper's Table 1 on the simulator).
+    #[command(after_help = "Examples:\n  \
+        blindfold campaign                                     # Table 1 beside the paper's numbers\n  \
+        blindfold campaign --json run.json --report out/       # keep the record, render the report\n  \
+        blindfold campaign --protocol random --insertions 30 --seed 5 --ekb ekb.json")]
     Campaign(cmd::campaign::CampaignArgs),
     /// Run a single insertion.
+    #[command(after_help = "Examples:\n  \
+        blindfold insert --geometry square --offset -2.5,-2.5,0          # one insertion on the simulator\n  \
+        blindfold insert --offset 1,0.5,0 --ekb ekb.json --trace t.csv   # keep what it learns, and its steps")]
     Insert(cmd::insert::InsertArgs),
     /// Render the figures and the HTML report of a campaign JSON.
+    #[command(after_help = "Example:\n  \
+        blindfold campaign --json run.json && blindfold report run.json -o out/   # then open out/index.html")]
     Report(cmd::report::ReportArgs),
     /// Run the hardware emulators (KUKA RSI controller, ATI Net F/T) on loopback.
+    #[command(after_help = "Example (the emulators in the background, then an insertion against them):\n  \
+        blindfold emulate --offset -0.8,-0.4,0 --rsi-target 127.0.0.1:49200 \
+        --netft-listen 127.0.0.1:49152 --calib-listen 127.0.0.1:49151 &\n  \
+        blindfold insert --cell rsi --robot-listen 127.0.0.1:49200 --netft 127.0.0.1:49152 \
+        --netft-calib 127.0.0.1:49151 --offset -0.8,-0.4,0")]
     Emulate(cmd::emulate::EmulateArgs),
 }
 

@@ -195,3 +195,51 @@ fn pkb_teach_without_output_is_refused_and_writes_nothing() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(dir.path().join("mine.json").is_file());
 }
+
+fn help(args: &[&str]) -> String {
+    let out = run(blindfold().args(args).arg("--help"));
+    assert!(out.status.success(), "{args:?}: {}", text(&out.stderr));
+    text(&out.stdout)
+}
+
+#[test]
+fn hardware_flags_are_under_their_own_help_heading() {
+    for cmd in [&["insert"][..], &["campaign"], &["pkb", "teach"]] {
+        let h = help(cmd);
+        let heading = h.find("Hardware cell (--cell rsi):").unwrap_or_else(|| panic!("{cmd:?}:\n{h}"));
+        for flag in ["--robot-listen", "--netft", "--rsi-cycle-ms", "--netft-range-n"] {
+            // The flag's own entry, not a mention of it in another flag's help.
+            let at = h.find(&format!("      {flag} <")).unwrap_or_else(|| panic!("{cmd:?} {flag}:\n{h}"));
+            assert!(at > heading, "{cmd:?}: {flag} is not under the hardware heading:\n{h}");
+        }
+        // The command's own flags come before it.
+        assert!(h.find("--seed").unwrap() < heading, "{cmd:?}:\n{h}");
+        // Defaults are shown rounded, not as 66.7233242289075.
+        assert!(h.contains("66.72") && !h.contains("66.7233"), "{cmd:?}:\n{h}");
+        assert!(h.contains("5.65") && !h.contains("5.6492"), "{cmd:?}:\n{h}");
+    }
+}
+
+#[test]
+fn every_main_subcommand_shows_an_example() {
+    for cmd in [
+        &["insert"][..],
+        &["campaign"],
+        &["report"],
+        &["emulate"],
+        &["pkb", "teach"],
+        &["pkb", "show"],
+        &["ekb", "show"],
+        &["artmap", "fit"],
+        &["artmap", "predict"],
+        &["artmap", "bench"],
+        &["sim", "probe"],
+        &["sim", "sweep"],
+        &["sim", "bench"],
+    ] {
+        let h = help(cmd);
+        let example = h.find("Example").unwrap_or_else(|| panic!("{cmd:?}:\n{h}"));
+        let after = &h[example..];
+        assert!(after.contains(&format!("blindfold {}", cmd.join(" "))), "{cmd:?}:\n{h}");
+    }
+}

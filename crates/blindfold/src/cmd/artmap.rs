@@ -29,10 +29,17 @@ pub const DEFAULT_EPSILON: f64 = 0.001;
 #[derive(Debug, clap::Subcommand)]
 pub enum ArtmapCommand {
     /// Train a simplified ARTMAP on a labelled CSV (in file order) and save the model as JSON.
+    #[command(
+        after_help = "Example:\n  blindfold artmap fit --train train.csv --model model.json --rho-a-bar 0.5 --epochs 2"
+    )]
     Fit(FitArgs),
     /// Predict the label of every row of a CSV with a saved model.
+    #[command(
+        after_help = "Example:\n  blindfold artmap predict --model model.json --input test.csv --output pred.csv"
+    )]
     Predict(PredictArgs),
     /// Circle-in-the-square benchmark (seeded) at N = 1k, 10k, 100k: accuracy, categories, timings.
+    #[command(after_help = "Example:\n  blindfold artmap bench --json > bench.json")]
     Bench(BenchArgs),
 }
 
@@ -422,13 +429,6 @@ mod tests {
     }
 
     #[test]
-    fn accuracy_of_no_rows_is_not_a_hundred_percent() {
-        assert_eq!(accuracy_line(0, 0), "accuracy: n/a (no rows)");
-        assert_eq!(accuracy_line(1, 4), "accuracy: 25.00% (1/4)");
-        assert_eq!(accuracy_line(4, 4), "accuracy: 100.00% (4/4)");
-    }
-
-    #[test]
     fn a_headerless_csv_is_refused_instead_of_losing_its_first_row() {
         let dir = tempfile::tempdir().unwrap();
         let train = write(dir.path(), "train.csv", "0.1,0.1,0\n0.2,0.15,0\n0.9,0.8,1\n");
@@ -474,6 +474,13 @@ mod tests {
             // `match` is the choice value T_J of the winning category, exactly.
             assert_eq!(rows[row][3].parse::<f64>().unwrap(), p.choice, "{text}");
         }
+    }
+
+    #[test]
+    fn accuracy_of_no_rows_is_not_a_hundred_percent() {
+        assert_eq!(accuracy_line(0, 0), "accuracy: n/a (no rows)");
+        assert_eq!(accuracy_line(1, 4), "accuracy: 25.00% (1/4)");
+        assert_eq!(accuracy_line(4, 4), "accuracy: 100.00% (4/4)");
     }
 
     #[test]

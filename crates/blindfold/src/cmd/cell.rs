@@ -20,6 +20,7 @@ pub enum CellKind {
 
 /// Options that choose and configure the cell.
 #[derive(Debug, Clone, clap::Args)]
+#[command(next_help_heading = "Cell")]
 pub struct CellArgs {
     /// The cell to drive.
     #[arg(long = "cell", value_enum, default_value_t = CellKind::Sim)]
@@ -60,7 +61,10 @@ pub fn open_cell(args: &CellArgs) -> anyhow::Result<Box<dyn Workcell + Send>> {
 // ---- The hardware cell (`--cell rsi`): KUKA RSI + ATI Net F/T. -------------------------------
 
 /// Settings of the hardware cell: the RSI streamer (the robot's side) and the Net F/T client.
+///
+/// Under their own `--help` heading: they mean nothing to the simulator, which is the default.
 #[derive(Debug, Clone, clap::Args)]
+#[command(next_help_heading = "Hardware cell (--cell rsi)")]
 pub struct RsiCellArgs {
     /// Where the PC listens for the robot's RSI datagrams: the `IP_NUMBER` and `PORT` of the
     /// robot's RSI Ethernet configuration (e.g. 192.168.1.100:49152; 127.0.0.1:PORT for the
@@ -103,12 +107,13 @@ pub struct RsiCellArgs {
     /// Use buffered RDT streaming (several records per datagram).
     #[arg(long)]
     pub netft_buffered: bool,
-    /// Force range of the sensor, N: a reading at the range is reported as saturated (default
-    /// 15 lbf, the paper's sensor).
-    #[arg(long, default_value_t = 15.0 * 4.448_221_615_260_5)]
+    /// Force range of the sensor, N: a reading at the range is reported as saturated [default:
+    /// 66.72, i.e. 15 lbf, the paper's sensor].
+    // The exact value is the default; `--help` shows it rounded (the full 66.7233242289075 is noise there).
+    #[arg(long, default_value_t = blindfold_core::paper::SENSOR_RANGE_N, hide_default_value = true)]
     pub netft_range_n: f64,
-    /// Torque range of the sensor, N m (default 50 lbf in).
-    #[arg(long, default_value_t = 50.0 * 4.448_221_615_260_5 * 0.0254)]
+    /// Torque range of the sensor, N m [default: 5.65, i.e. 50 lbf in].
+    #[arg(long, default_value_t = 50.0 * 4.448_221_615_260_5 * 0.0254, hide_default_value = true)]
     pub netft_range_nm: f64,
     /// The sensor is faulted when no sample, or no new `ft_sequence`, arrived for this long, ms.
     #[arg(long, default_value_t = 100)]

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Subcommand)]
 pub enum EkbCommand {
     /// List the knowledge: counts per motion and every pattern with its provenance.
+    #[command(after_help = "Example:\n  blindfold campaign --ekb ekb.json && blindfold ekb show ekb.json | less")]
     Show {
         /// The EKB file.
         file: PathBuf,

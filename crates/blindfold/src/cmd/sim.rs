@@ -16,11 +16,16 @@ use std::path::PathBuf;
 #[derive(Debug, clap::Subcommand)]
 pub enum SimCommand {
     /// Print the wrench and contact state with the peg tip commanded to one pose.
+    #[command(after_help = "Example:\n  blindfold sim probe --geometry square --pose -1,0,-2,0,0,0")]
     Probe(ProbeArgs),
     /// Write a CSV of the wrench over a grid of lateral offsets at one depth.
+    #[command(
+        after_help = "Example:\n  blindfold sim sweep --depth-mm 3 --range-mm 2 --step-mm 0.25 --output sweep.csv"
+    )]
     Sweep(SweepArgs),
     /// Time the simulator on recorded campaigns (Table 1 and a seeded random protocol, replayed
     /// motion by motion): motions per second on one core and the cost per contact state.
+    #[command(after_help = "Example:\n  blindfold sim bench --passes 3 --only table1")]
     Bench(BenchArgs),
 }
 

@@ -34,8 +34,11 @@ pub(crate) fn draw_learning_curves<DB: DrawingBackend>(
     if with_paper {
         entries.push((LegendMark::Line(PAPER, Marker::Cross), "paper (Table 1)".to_string()));
     }
-    entries.push((LegendMark::Point(INK, Marker::Ring, 5), "hollow: learning OFF".to_string()));
-    entries.push((LegendMark::Swatch(OFF_BAND), "learning OFF".to_string()));
+    // Explain the hollow markers and the band only when they are drawn.
+    if record.insertions.iter().any(|i| !i.learning) {
+        entries.push((LegendMark::Point(INK, Marker::Ring, 5), "hollow: learning OFF".to_string()));
+        entries.push((LegendMark::Swatch(OFF_BAND), "learning OFF".to_string()));
+    }
     let (legend, body) = area.split_vertically(40);
     draw_legend_row(&legend, &entries, 90, 14)?;
     let (top, bottom) = body.split_vertically((body.dim_in_pixel().1 as f64 * 0.6) as u32);
@@ -106,9 +109,9 @@ fn panel<DB: DrawingBackend>(
         .map_err(de)?;
     let mut mesh = chart.configure_mesh();
     mesh.x_labels(n.min(30))
-        .x_label_formatter(&|v| if (v - v.round()).abs() < 1e-6 { format!("{v:.0}") } else { String::new() })
+        .x_label_formatter(&integer_label)
         .y_labels(8)
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&integer_label)
         .y_desc(y_desc)
         .label_style(text(13.0))
         .axis_desc_style(text(15.0))
@@ -125,7 +128,9 @@ fn panel<DB: DrawingBackend>(
             Rectangle::new([(x - 0.5, y_max), (x + 0.5, 0.0)], OFF_BAND.filled())
         }))
         .map_err(de)?;
-    // Geometry changes: a separator and the geometry's name.
+    // Geometry changes: a separator and the geometry's name, the name only where its run of insertions is wide
+    // enough to hold it (a random protocol changes geometry almost every insertion: the names would overlap).
+    let px_per_insertion = chart.plotting_area().dim_in_pixel().0 as f64 / n as f64;
     let mut prev = None;
     for (k, ins) in record.insertions.iter().enumerate() {
         if prev != Some(ins.geometry) {
@@ -133,7 +138,9 @@ fn panel<DB: DrawingBackend>(
             if prev.is_some() {
                 chart.draw_series(LineSeries::new([(x, 0.0), (x, y_max)], GUIDE.stroke_width(1))).map_err(de)?;
             }
-            if !x_desc {
+            let run = record.insertions[k..].iter().take_while(|i| i.geometry == ins.geometry).count();
+            let name = ins.geometry.to_string();
+            if !x_desc && run as f64 * px_per_insertion >= label_width_px(&name) {
                 chart
                     .draw_series(std::iter::once(Text::new(
                         ins.geometry.to_string(),
@@ -146,6 +153,17 @@ fn panel<DB: DrawingBackend>(
         }
     }
     draw(&mut chart)
+}
+
+/// A tick label for counts (insertions, motions, patterns): the integer at an integer tick, nothing between. With
+/// `{:.0}` the ticks 0, 0.2, 0.4 ... of a small range were labelled 0, 0, 0, 1, 1 ...
+fn integer_label(v: &f64) -> String {
+    if (v - v.round()).abs() < 1e-6 { format!("{v:.0}") } else { String::new() }
+}
+
+/// Width of a geometry label in pixels, with a margin: the 13 px sans-serif averages under 7.5 px a character.
+fn label_width_px(label: &str) -> f64 {
+    7.5 * label.chars().count() as f64 + 8.0
 }
 
 /// Draws a metric as a line through all insertions that have it, with markers filled when
@@ -172,4 +190,18 @@ fn series<DB: DrawingBackend>(
         }))
         .map_err(de)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn count_ticks_are_labelled_once_each() {
+        // Ticks of a 0..2.4 axis, as plotters places them for "new patterns" with at most two per insertion.
+        let labels: Vec<String> =
+            (0..=12).map(|k| integer_label(&(k as f64 * 0.2))).filter(|l| !l.is_empty()).collect();
+        assert_eq!(labels, ["0", "1", "2"]);
+        assert_eq!(integer_label(&20.0), "20");
+    }
 }

@@ -335,3 +335,55 @@ fn a_full_campaign_renders_every_figure() {
     assert_eq!(summary.files.len(), (4 + 22) * 2 + 1);
     assert!(summary.files.iter().all(|f| f.is_file()), "{:?}", summary.files);
 }
+
+/// `(x, text)` of every SVG text element.
+fn placed_texts(svg: &str) -> Vec<(f64, String)> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| {
+            (
+                n.attribute("x").and_then(|x| x.parse().ok()).unwrap_or(f64::NAN),
+                n.text().unwrap_or("").trim().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn learning_curves_legend_names_learning_off_only_when_some_insertion_ran_off() {
+    let mut record = sample_campaign();
+    let svg = svg_doc(&render_figure(&record, Figure::LearningCurves, ImageFormat::Svg).unwrap());
+    assert!(texts(&svg).iter().any(|t| t.contains("learning OFF")), "insertion 2 ran with learning off");
+    for i in &mut record.insertions {
+        i.learning = true;
+    }
+    let svg = svg_doc(&render_figure(&record, Figure::LearningCurves, ImageFormat::Svg).unwrap());
+    assert!(!texts(&svg).iter().any(|t| t.contains("learning OFF")), "nothing ran off: {:?}", texts(&svg));
+}
+
+#[test]
+fn learning_curves_geometry_labels_never_overlap_on_a_random_campaign() {
+    use blindfold_core::Geometry;
+    let mut record = sample_table1_campaign();
+    record.protocol = "random".into();
+    // A geometry change at almost every insertion, as a random protocol draws them.
+    let cycle = [Geometry::Circular, Geometry::Square, Geometry::RadiusedSquare, Geometry::Square];
+    for (k, i) in record.insertions.iter_mut().enumerate() {
+        i.geometry = cycle[k % cycle.len()];
+    }
+    let svg = svg_doc(&render_figure(&record, Figure::LearningCurves, ImageFormat::Svg).unwrap());
+    let names: Vec<String> = cycle.iter().map(|g| g.to_string()).collect();
+    let mut labels: Vec<(f64, String)> = placed_texts(&svg).into_iter().filter(|(_, t)| names.contains(t)).collect();
+    labels.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for w in labels.windows(2) {
+        // 13 px text: at least 6 px a character.
+        assert!(w[1].0 - w[0].0 >= 6.0 * w[0].1.len() as f64, "{:?} overlaps {:?}", w[0], w[1]);
+    }
+    // A Table 1 campaign, three long runs of one geometry, still names all three.
+    let svg = svg_doc(&render_figure(&sample_table1_campaign(), Figure::LearningCurves, ImageFormat::Svg).unwrap());
+    let t = texts(&svg);
+    for name in &names[..3] {
+        assert!(t.contains(name), "{name} missing: {t:?}");
+    }
+}

@@ -172,7 +172,7 @@ fn insert_with_negative_offsets_writes_one_csv_row_per_step_and_persists_the_ekb
         .arg(&trace));
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", text(&out.stderr));
-    assert!(stdout.contains("Inserted"), "{stdout}");
+    assert!(stdout.contains("outcome            inserted"), "{stdout}");
     let total: usize = stdout
         .lines()
         .find(|l| l.trim_start().starts_with("total motions"))

@@ -74,8 +74,18 @@ pub enum CellError {
     #[error("unsupported trial setup: {0}")]
     Unsupported(String),
     /// I/O error on a link to a device.
+    ///
+    /// The message includes the I/O error's, so the I/O error is not also the
+    /// [`source`](std::error::Error::source) (an error chain printed it twice when it was both). Cell errors are
+    /// kept as text (`Outcome::CellFault`, a latched fault): their message has to be complete on its own.
     #[error("I/O error: {0}")]
-    Io(#[from] std::io::Error),
+    Io(std::io::Error),
+}
+
+impl From<std::io::Error> for CellError {
+    fn from(e: std::io::Error) -> Self {
+        CellError::Io(e)
+    }
 }
 
 /// A robot arm that executes small relative Cartesian motions of its tool.
@@ -176,6 +186,21 @@ pub enum ContactState {
     Inserted,
 }
 
+/// In words, for people (`on the top face`, not `TopFace`).
+impl std::fmt::Display for ContactState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ContactState::Free => "free (no contact)",
+            ContactState::Chamfer => "on the chamfer",
+            ContactState::TopFace => "on the top face",
+            ContactState::OnePoint => "in the hole, one-point contact",
+            ContactState::TwoPoint => "in the hole, two-point contact",
+            ContactState::Jammed => "jammed",
+            ContactState::Inserted => "inserted",
+        })
+    }
+}
+
 /// What really happened in a trial, for evaluation only.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct GroundTruth {
@@ -243,6 +268,22 @@ impl<T: Workcell + ?Sized> Workcell for &mut T {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn contact_states_display_in_words_not_debug_form() {
+        assert_eq!(ContactState::TopFace.to_string(), "on the top face");
+        assert_eq!(ContactState::TwoPoint.to_string(), "in the hole, two-point contact");
+        assert_eq!(ContactState::Inserted.to_string(), "inserted");
+    }
+
+    #[test]
+    fn an_io_cell_error_prints_its_cause_once() {
+        use std::error::Error as _;
+        let e = CellError::from(std::io::Error::new(std::io::ErrorKind::ConnectionRefused, "refused by peer"));
+        assert_eq!(e.to_string(), "I/O error: refused by peer");
+        // The message already has it: a source too would print it twice in every error chain.
+        assert!(e.source().is_none());
+    }
 
     #[test]
     fn trial_setup_converts_user_units_to_si() {

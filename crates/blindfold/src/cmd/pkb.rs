@@ -4,6 +4,7 @@
 use super::cell::{CellArgs, open_cell};
 use anyhow::Context as _;
 use blindfold_nnc::{NncConfig, Pkb, teach_pkb};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// `blindfold pkb` subcommands.
@@ -11,9 +12,13 @@ use std::path::{Path, PathBuf};
 #[allow(clippy::large_enum_variant)] // Parsed once per process; boxing buys nothing.
 pub enum PkbCommand {
     /// Teach the 12-pattern PKB on a cell by pressing the peg against the parts (section 5.1).
-    /// `blindfold pkb teach` regenerates the default PKB shipped as data/pkb.json.
+    /// `blindfold pkb teach -o data/pkb.json` regenerates the default PKB shipped with the source.
+    #[command(after_help = "Examples:\n  \
+        blindfold pkb teach -o pkb.json                          # teach on the simulator\n  \
+        blindfold pkb teach --single-component -o pkb-fig6.json  # the idealised PKB of Figs. 6-7")]
     Teach(TeachArgs),
     /// Print a PKB (default: the embedded one) like the paper's Fig. 7.
+    #[command(after_help = "Example:\n  blindfold pkb show pkb.json")]
     Show {
         /// PKB file; the embedded default when absent.
         file: Option<PathBuf>,
@@ -23,8 +28,9 @@ pub enum PkbCommand {
 /// Arguments of `blindfold pkb teach`.
 #[derive(Debug, clap::Args)]
 pub struct TeachArgs {
-    /// Where to write the PKB.
-    #[arg(long, short, default_value = "data/pkb.json")]
+    /// Where to write the PKB. Required: there is no default, so a teach never overwrites the
+    /// shipped data/pkb.json unless asked to (`-o data/pkb.json`).
+    #[arg(long, short, value_name = "FILE.json")]
     pub output: PathBuf,
     /// Controller configuration (TOML); the defaults when absent.
     #[arg(long, value_name = "FILE.toml")]
@@ -71,7 +77,7 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
             if args.single_component {
                 let pkb = blindfold_nnc::teach::single_component_pkb(&cfg);
                 super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
-                print_pkb(&pkb);
+                print_pkb(&pkb)?;
                 println!("wrote {}", args.output.display());
                 return Ok(());
             }
@@ -83,7 +89,7 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
             };
             let pkb = teach_pkb(&mut cell, &cfg, args.seed, &source).context("teaching the PKB")?;
             super::write_atomic(&args.output, pkb.to_json().as_bytes())?;
-            print_pkb(&pkb);
+            print_pkb(&pkb)?;
             println!("wrote {}", args.output.display());
             Ok(())
         }
@@ -92,17 +98,19 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
                 None => Pkb::shipped()?,
                 Some(p) => Pkb::from_file(p)?,
             };
-            print_pkb(&pkb);
+            print_pkb(&pkb)?;
             Ok(())
         }
     }
 }
 
-fn print_pkb(pkb: &Pkb) {
-    println!("PKB ({}): pattern - 0.5 per component (0.5 = no load; ±0.5 = the sensor range)", pkb.source);
-    println!("{:>5}  {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}  taught by", "PM", "fx", "fy", "fz", "mx", "my", "mz");
+fn print_pkb(pkb: &Pkb) -> std::io::Result<()> {
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "PKB ({}): pattern - 0.5 per component (0.5 = no load; ±0.5 = the sensor range)", pkb.source)?;
+    writeln!(out, "{:>5}  {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}  taught by", "PM", "fx", "fy", "fz", "mx", "my", "mz")?;
     for e in &pkb.entries {
         let p: Vec<String> = e.pattern.iter().map(|v| format!("{:+7.3}", v - 0.5)).collect();
-        println!("{:>5}  {}  {}", e.motion.name(), p.join(" "), e.taught_by);
+        writeln!(out, "{:>5}  {}  {}", e.motion.name(), p.join(" "), e.taught_by)?;
     }
+    Ok(())
 }

@@ -41,6 +41,7 @@ use crate::pattern::Pattern;
 use crate::selection::{self, Verdict};
 use blindfold_core::record::{PatternRecord, Provenance};
 use blindfold_core::{Axis, PoseIncrement, PrimitiveMotion, Wrench};
+use std::borrow::BorrowMut;
 use std::collections::HashMap;
 
 /// One reading as the controller uses it.
@@ -134,10 +135,26 @@ pub trait Policy {
     /// The loop lifted the arm to recover (limit cycle or error zone): per-insertion memory of
     /// the poses near the contact may be forgotten.
     fn recovered(&mut self) {}
+    /// The knowledge base the policy decides with and learns into, if it has one (both policies
+    /// here do): for inspection and saving while the policy holds it.
+    fn knowledge(&self) -> Option<&Knowledge> {
+        None
+    }
 }
 
-/// The policy `cfg` names, over `knowledge`.
+/// The policy `cfg` names, over `knowledge` (borrowed for the policy's lifetime: the caller keeps
+/// it, as [`crate::Controller::insert`] does).
 pub fn for_config<'k>(cfg: &NncConfig, knowledge: &'k mut Knowledge) -> Box<dyn Policy + 'k> {
+    match cfg.policy().kind {
+        PolicyKind::Paper => Box::new(PaperNnc::new(*cfg, knowledge)),
+        PolicyKind::Exploring => Box::new(ExploringNnc::new(*cfg, knowledge)),
+    }
+}
+
+/// The policy `cfg` names, owning `knowledge`: for a caller that keeps the policy across
+/// insertions and drives it step by step (the Python bindings). [`Policy::knowledge`] gives the
+/// knowledge back for inspection.
+pub fn owned_for_config(cfg: &NncConfig, knowledge: Knowledge) -> Box<dyn Policy + Send> {
     match cfg.policy().kind {
         PolicyKind::Paper => Box::new(PaperNnc::new(*cfg, knowledge)),
         PolicyKind::Exploring => Box::new(ExploringNnc::new(*cfg, knowledge)),
@@ -179,17 +196,30 @@ fn select_and_learn(
 
 /// The paper's NNC (section 6.1): the network's first choice at full step; learn what eq. (1)
 /// accepts.
+///
+/// `K` is how the policy holds its knowledge: `&mut Knowledge` to borrow the caller's
+/// ([`for_config`]), `Knowledge` to own it ([`owned_for_config`]).
 #[derive(Debug)]
-pub struct PaperNnc<'k> {
+pub struct PaperNnc<K: BorrowMut<Knowledge>> {
     cfg: NncConfig,
-    knowledge: &'k mut Knowledge,
+    knowledge: K,
     meta: Option<InsertionMeta>,
 }
 
-impl<'k> PaperNnc<'k> {
+impl<K: BorrowMut<Knowledge>> PaperNnc<K> {
     /// Over `knowledge`, with `cfg`'s selection thresholds.
-    pub fn new(cfg: NncConfig, knowledge: &'k mut Knowledge) -> Self {
+    pub fn new(cfg: NncConfig, knowledge: K) -> Self {
         PaperNnc { cfg, knowledge, meta: None }
+    }
+
+    /// The knowledge base.
+    pub fn knowledge(&self) -> &Knowledge {
+        self.knowledge.borrow()
+    }
+
+    /// Gives the knowledge back (owned, or the borrow).
+    pub fn into_knowledge(self) -> K {
+        self.knowledge
     }
 }
 
@@ -197,7 +227,7 @@ fn meta_or_default(meta: &Option<InsertionMeta>) -> InsertionMeta {
     meta.unwrap_or(InsertionMeta { index: 0, geometry: blindfold_core::Geometry::Circular, learning: false, seed: 0 })
 }
 
-impl Policy for PaperNnc<'_> {
+impl<K: BorrowMut<Knowledge>> Policy for PaperNnc<K> {
     fn name(&self) -> &'static str {
         "paper"
     }
@@ -207,13 +237,17 @@ impl Policy for PaperNnc<'_> {
     }
 
     fn decide(&mut self, obs: &Observation, _ctx: &StepContext) -> Result<Action, PolicyError> {
-        let r = self.knowledge.predict(&obs.pattern)?;
+        let r = self.knowledge.borrow().predict(&obs.pattern)?;
         Ok(Action { motion: r.motion, step_fraction: 1.0, category: Some(r.category), rank: 0, refined: false })
     }
 
     fn learn(&mut self, t: &Transition<'_>) -> Result<Learned, PolicyError> {
         let meta = meta_or_default(&self.meta);
-        select_and_learn(&self.cfg, self.knowledge, &meta, t, true)
+        select_and_learn(&self.cfg, self.knowledge.borrow_mut(), &meta, t, true)
+    }
+
+    fn knowledge(&self) -> Option<&Knowledge> {
+        Some(self.knowledge.borrow())
     }
 }
 
@@ -226,10 +260,12 @@ fn key(p: &[f64; 6]) -> PoseKey {
 }
 
 /// The default controller (see the module docs).
+///
+/// `K` is how the policy holds its knowledge, as for [`PaperNnc`].
 #[derive(Debug)]
-pub struct ExploringNnc<'k> {
+pub struct ExploringNnc<K: BorrowMut<Knowledge>> {
     cfg: NncConfig,
-    knowledge: &'k mut Knowledge,
+    knowledge: K,
     meta: Option<InsertionMeta>,
     /// Commanded poses visited in this insertion (since the last recovery).
     visited: HashMap<PoseKey, u32>,
@@ -239,10 +275,20 @@ pub struct ExploringNnc<'k> {
     descending: usize,
 }
 
-impl<'k> ExploringNnc<'k> {
+impl<K: BorrowMut<Knowledge>> ExploringNnc<K> {
     /// Over `knowledge`, with `cfg`'s policy settings.
-    pub fn new(cfg: NncConfig, knowledge: &'k mut Knowledge) -> Self {
+    pub fn new(cfg: NncConfig, knowledge: K) -> Self {
         ExploringNnc { cfg, knowledge, meta: None, visited: HashMap::new(), last: [None; 6], descending: 0 }
+    }
+
+    /// The knowledge base.
+    pub fn knowledge(&self) -> &Knowledge {
+        self.knowledge.borrow()
+    }
+
+    /// Gives the knowledge back (owned, or the borrow).
+    pub fn into_knowledge(self) -> K {
+        self.knowledge
     }
 
     /// The step fraction `motion` would be made at now.
@@ -258,7 +304,7 @@ impl<'k> ExploringNnc<'k> {
     }
 }
 
-impl Policy for ExploringNnc<'_> {
+impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
     fn name(&self) -> &'static str {
         "exploring"
     }
@@ -273,7 +319,7 @@ impl Policy for ExploringNnc<'_> {
 
     fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
         let p = *self.cfg.policy();
-        let kb = &*self.knowledge;
+        let kb: &Knowledge = self.knowledge.borrow();
         // A learned category is recalled only where it could have been learned: in contact (eq. 1
         // never learns in free space, so a free-space reading is the PKB's to answer) and within
         // `recall_depth_window` net descent steps (the robot's own count) of the depth that earned
@@ -292,7 +338,7 @@ impl Policy for ExploringNnc<'_> {
         if order.is_empty() {
             // Every category pruned or unmapped: the plain prediction (PKB categories are never
             // pruned, so this is a network without any, which predict reports as an error).
-            let r = self.knowledge.predict(&obs.pattern)?;
+            let r = kb.predict(&obs.pattern)?;
             return Ok(Action {
                 motion: r.motion,
                 step_fraction: 1.0,
@@ -374,7 +420,7 @@ impl Policy for ExploringNnc<'_> {
         // motion "works").
         let in_contact = t.before.force_n >= self.cfg.selection().free_space_threshold_n;
         if let (Some(j), true) = (a.category, in_contact && a.motion.is_alignment()) {
-            self.knowledge.record_recall(j, t.after.force_n < t.before.force_n);
+            self.knowledge.borrow_mut().record_recall(j, t.after.force_n < t.before.force_n);
         }
         // A correction is a motion the network would not have made as it was: another motion than
         // its first choice, or its choice at a size the bisection found. The size is kept with
@@ -383,12 +429,16 @@ impl Policy for ExploringNnc<'_> {
             LearnRule::Eq1 => true,
             LearnRule::Corrections => a.rank > 0 || a.refined,
         };
-        select_and_learn(&self.cfg, self.knowledge, &meta, t, offered)
+        select_and_learn(&self.cfg, self.knowledge.borrow_mut(), &meta, t, offered)
     }
 
     fn recovered(&mut self) {
         // After a lift the arm comes back down along new poses; refined steps restart at full size.
         self.last = [None; 6];
         self.descending = 0;
+    }
+
+    fn knowledge(&self) -> Option<&Knowledge> {
+        Some(self.knowledge.borrow())
     }
 }

@@ -125,3 +125,33 @@ fn the_paper_policy_makes_every_step_at_full_size_and_rank_zero() {
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &meta()).unwrap();
     assert!(run.trace.iter().all(|s| s.step_fraction == 1.0 && s.rank == 0 && !s.recovery));
 }
+
+/// A policy that owns its knowledge ([`blindfold_nnc::policy::owned_for_config`]) runs the loop as
+/// the borrowing one [`Controller::insert`] makes, insertion after insertion, and hands the
+/// knowledge back for inspection.
+#[test]
+fn an_owned_policy_runs_as_the_borrowing_one() {
+    fn assert_send<T: Send + ?Sized>(_: &T) {}
+    for cfg in [NncConfig::default(), NncConfig::paper()] {
+        let kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+        let mut borrowed = kb.clone();
+        let mut owned = blindfold_nnc::policy::owned_for_config(&cfg, kb);
+        assert_send(&owned);
+        let controller = Controller::new(cfg);
+        for index in 1..=2 {
+            let m = InsertionMeta { index, ..meta() };
+            let mut a = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
+            let mut b = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
+            let run_a = controller.insert(&mut a, &mut borrowed, &m).unwrap();
+            let run_b = controller.insert_with(&mut b, owned.as_mut(), &m).unwrap();
+            let motions = |r: &blindfold_nnc::InsertionRun| {
+                r.trace.iter().map(|s| (s.motion, s.step_fraction, s.learned)).collect::<Vec<_>>()
+            };
+            assert_eq!(motions(&run_a), motions(&run_b));
+            assert_eq!(run_a.outcome, run_b.outcome);
+        }
+        let k = owned.knowledge().expect("both policies hold knowledge");
+        assert_eq!(k.categories(), borrowed.categories());
+        assert_eq!(k.learned().len(), borrowed.learned().len());
+    }
+}

@@ -153,8 +153,9 @@ pub fn for_config<'k>(cfg: &NncConfig, knowledge: &'k mut Knowledge) -> Box<dyn 
 
 /// The policy `cfg` names, owning `knowledge`: for a caller that keeps the policy across
 /// insertions and drives it step by step (the Python bindings). [`Policy::knowledge`] gives the
-/// knowledge back for inspection.
-pub fn owned_for_config(cfg: &NncConfig, knowledge: Knowledge) -> Box<dyn Policy + Send> {
+/// knowledge back for inspection. `Send + Sync`: the policy can live in an object shared across
+/// threads (the bindings' policy object must be).
+pub fn owned_for_config(cfg: &NncConfig, knowledge: Knowledge) -> Box<dyn Policy + Send + Sync> {
     match cfg.policy().kind {
         PolicyKind::Paper => Box::new(PaperNnc::new(*cfg, knowledge)),
         PolicyKind::Exploring => Box::new(ExploringNnc::new(*cfg, knowledge)),

@@ -131,12 +131,12 @@ fn the_paper_policy_makes_every_step_at_full_size_and_rank_zero() {
 /// knowledge back for inspection.
 #[test]
 fn an_owned_policy_runs_as_the_borrowing_one() {
-    fn assert_send<T: Send + ?Sized>(_: &T) {}
+    fn assert_send_sync<T: Send + Sync + ?Sized>(_: &T) {}
     for cfg in [NncConfig::default(), NncConfig::paper()] {
         let kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
         let mut borrowed = kb.clone();
         let mut owned = blindfold_nnc::policy::owned_for_config(&cfg, kb);
-        assert_send(&owned);
+        assert_send_sync(&owned);
         let controller = Controller::new(cfg);
         for index in 1..=2 {
             let m = InsertionMeta { index, ..meta() };

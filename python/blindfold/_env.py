@@ -1,7 +1,9 @@
 """The simulated peg-in-hole cell as a Gymnasium environment (``blindfold/PegInHole-v0``).
 
 Each step is one primitive motion of the paper (``Discrete(12)``, PKB order: X+ X- Y+ Y- Z+ Z- Rx+ Rx- Ry+ Ry-
-Rz+ Rz-) on the Rust simulator, followed by one wrist reading. The observation is what the NNC sees: the F/T
+Rz+ Rz-) on the Rust simulator, followed by one wrist reading. ``step`` makes full primitive steps; the default
+controller also makes fractions of a step (it halves reversing steps), which ``env.unwrapped.step_sized(action,
+fraction)`` executes with the same code (``info["step_fraction"]`` says which was made). The observation is what the NNC sees: the F/T
 pattern scaled into [0, 1] per component (0.5 = no load, the sensor range at 0 and 1), or with
 ``observation="wrench"`` the same reading in SI units (N, N m, moments about the tool centre point).
 
@@ -85,11 +87,25 @@ class PegInHoleEnv(gym.Env):
         return self._obs(pattern, wrench), info
 
     def step(self, action):
+        """One primitive motion at its full step (the action space: ``Discrete(12)``)."""
+        return self._step(action, 1.0)
+
+    def step_sized(self, action, fraction):
+        """One primitive motion at ``fraction`` of its step, in (0, 1] (ValueError otherwise): the default controller
+        halves reversing steps (:attr:`blindfold.Nnc.last_step_fraction`). Otherwise as :meth:`step` (the same code):
+        a fractional step counts as one motion, a Z step as one step of the net descent, as the controller counts them.
+        Not part of the Gymnasium API: on a wrapped environment call ``env.unwrapped.step_sized``."""
+        if (isinstance(fraction, (bool, np.bool_)) or not isinstance(fraction, (Real, np.floating, np.integer))
+                or not 0.0 < float(fraction) <= 1.0):
+            raise ValueError(f"fraction = {fraction!r} is not a step fraction in (0, 1]")
+        return self._step(action, float(fraction))
+
+    def _step(self, action, fraction):
         if isinstance(action, np.ndarray) and action.shape == ():
             action = action.item()
         if isinstance(action, (bool, np.bool_)) or not isinstance(action, (Integral, np.integer)) or not 0 <= action < 12:
             raise ValueError(f"action {action!r} is not a primitive motion: expected an integer in 0..12 (Discrete(12))")
-        pattern, wrench, reward, terminated, truncated, info = self._sim.step(int(action))
+        pattern, wrench, reward, terminated, truncated, info = self._sim.step(int(action), fraction)
         return self._obs(pattern, wrench), reward, terminated, truncated, info
 
 

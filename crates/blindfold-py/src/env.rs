@@ -1,7 +1,8 @@
 //! The simulated cell as one Gymnasium step: the engine of `blindfold.PegInHoleEnv`.
 //!
 //! One [`SimEnv`] step is one iteration of [`blindfold_nnc::Controller::insert`] without the decision: the
-//! motion the agent chose, `PrimitiveMotion::increment` with the controller's step sizes, a reading scaled with
+//! motion the agent chose at the step fraction it chose (1 = the primitive step; the default controller halves
+//! reversing steps), `PrimitiveMotion::increment` with the controller's step sizes, a reading scaled with
 //! [`Scaling`] (tare, moments about the TCP, eq. 2's F), the error zone of [`selection::is_error`], and the end
 //! condition counted as the controller counts it (net Z- steps). `reset` sets the trial up with
 //! [`TrialSetup::from_mm_deg`] and the seed, as `blindfold insert` does, so with the same configuration, seed and
@@ -11,7 +12,9 @@
 //! fault. `terminated` on insertion, error zone or fault; `truncated` at the step budget.
 
 use crate::value_error;
-use blindfold_core::{CellError, ForceSensor, Geometry, PrimitiveMotion, Robot, TrialSetup, Workcell, Wrench};
+use blindfold_core::{
+    CellError, ForceSensor, Geometry, PoseIncrement, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell, Wrench,
+};
 use blindfold_nnc::pattern::{Pattern, PatternError};
 use blindfold_nnc::{NncConfig, Scaling, selection};
 use blindfold_sim::{SimCell, SimConfig};
@@ -136,8 +139,9 @@ impl SimEnv {
         Ok(())
     }
 
-    /// One motion; returns the reward and the status after it. Errors only when the episode is over.
-    fn advance(&mut self, motion: PrimitiveMotion) -> Result<(f64, Status), String> {
+    /// One motion at `fraction` of the primitive step (as [`blindfold_nnc::policy::Action::increment`] scales it);
+    /// returns the reward and the status after it. Errors only when the episode is over.
+    fn advance(&mut self, motion: PrimitiveMotion, fraction: f64) -> Result<(f64, Status), String> {
         let status = self.status.ok_or("call reset() before step()")?;
         if status != Status::Running {
             return Err(format!("the episode is over ({}): call reset()", status.name()));
@@ -156,7 +160,7 @@ impl SimEnv {
         };
         let (extra, status) = if self.saturated || selection::is_error(&sel, self.force) {
             end(Status::ErrorZone)
-        } else if let Err(e) = self.cell.move_relative(&motion.increment(self.cfg.steps())) {
+        } else if let Err(e) = self.cell.move_relative(&increment(motion, fraction, self.cfg.steps())) {
             self.fault = Some(format!("move {motion}: {e}"));
             end(Status::CellFault)
         } else {
@@ -199,6 +203,12 @@ impl SimEnv {
         }
         Ok(d)
     }
+}
+
+/// The increment of `motion` at `fraction` of its step, computed as the controller computes it.
+fn increment(motion: PrimitiveMotion, fraction: f64, steps: &StepSizes) -> PoseIncrement {
+    let inc = motion.increment(steps);
+    if fraction == 1.0 { inc } else { inc.scaled(fraction) }
 }
 
 pub(crate) fn geometry(name: &str) -> PyResult<Geometry> {
@@ -271,20 +281,28 @@ impl SimEnv {
         Ok((self.pattern.to_vec().into_pyarray(py), self.wrench.components().to_vec().into_pyarray(py), self.info(py)?))
     }
 
-    /// One motion (index 0..12 in PKB order); returns `(pattern, wrench, reward, terminated, truncated, info)`.
+    /// One motion (index 0..12 in PKB order) at `fraction` of the primitive step, in (0, 1]; returns `(pattern,
+    /// wrench, reward, terminated, truncated, info)`. A fractional step counts as one motion, and a Z step as one
+    /// step of the net descent, as the controller counts them.
     #[allow(clippy::type_complexity)]
+    #[pyo3(signature = (action, fraction=1.0))]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         action: usize,
+        fraction: f64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64, bool, bool, Bound<'py, PyDict>)> {
         let motion = PrimitiveMotion::from_index(action)
             .ok_or_else(|| value_error(format!("action {action} is not a primitive motion: expected 0..12")))?;
-        let (reward, status) = self.advance(motion).map_err(value_error)?;
+        if !(fraction > 0.0 && fraction <= 1.0) {
+            return Err(value_error(format!("fraction = {fraction} is not a step fraction in (0, 1]")));
+        }
+        let (reward, status) = self.advance(motion, fraction).map_err(value_error)?;
         let terminated = matches!(status, Status::Inserted | Status::ErrorZone | Status::CellFault);
         let truncated = status == Status::StepBudget;
         let info = self.info(py)?;
         info.set_item("motion", motion.name())?;
+        info.set_item("step_fraction", fraction)?;
         Ok((
             self.pattern.to_vec().into_pyarray(py),
             self.wrench.components().to_vec().into_pyarray(py),
@@ -344,7 +362,7 @@ pub fn bench_rust_steps(
             env.begin(&setup)?;
             let t0 = Instant::now();
             for &m in &motions {
-                let (_, status) = env.advance(m)?;
+                let (_, status) = env.advance(m, 1.0)?;
                 steps += 1;
                 if status != Status::Running {
                     break;

@@ -4,7 +4,8 @@ environment, and the force-guided neural network controller as a policy.
 - :class:`FuzzyARTMAP`, :class:`SimplifiedFuzzyARTMAP`: classifiers (``fit``, ``partial_fit``, ``predict``,
   ``score``, ``save``/``load`` in the Rust library's JSON).
 - :class:`PegInHoleEnv`, registered as ``blindfold/PegInHole-v0``.
-- :class:`Nnc`: ``act(obs)`` and ``learn(obs, action, obs_after)``.
+- :class:`Nnc`: the controller's decision policy (profile ``"default"``: the default exploring controller;
+  ``"paper"``: the paper's NNC), ``act(obs)`` and ``learn(obs, action, obs_after)``.
 """
 
 from ._artmap import FuzzyARTMAP, SimplifiedFuzzyARTMAP

@@ -1,9 +1,29 @@
-"""The paper's neural network controller (NNC) as a policy for :class:`blindfold.PegInHoleEnv`.
+"""The neural network controller (NNC) as a policy for :class:`blindfold.PegInHoleEnv`.
 
-``act(obs)`` is the network's prediction for the scaled F/T pattern; ``learn(obs, action, obs_after)`` is the
-pattern-motion selection module (eq. 1: learn when F_after < 0.1 F_before, never along Z, never in free space,
-never in the error zone) followed by on-line learning of the pair. With the same profile on both sides,
-``Nnc`` on ``PegInHoleEnv`` makes the motions ``blindfold insert`` makes.
+``Nnc`` runs the controller's own decision policy (the Rust ``Policy`` that ``blindfold insert`` runs), one step at a
+time. Two profiles:
+
+- ``"default"``: the default controller (``configs/default.toml``, ``policy.kind = "exploring"``). The network ranks
+  every motion; a motion that would bring the arm back to a commanded pose already visited in this episode is skipped
+  for the next-ranked one; a lateral or angular step that reverses the previous one on its axis is made at half its
+  size (so an action has a *step fraction* in (0, 1]); it learns the corrections (pairs eq. 1 accepts for a motion the
+  network would not have made as it was) with their step fraction and depth, and stops recalling learned categories
+  that misled more often than they helped.
+- ``"paper"``: the paper's NNC (``configs/paper.toml``): the network's first choice at full step; every pair the
+  pattern-motion selection module accepts (eq. 1: F_after < 0.1 F_before, never along Z, never in free space, never in
+  the error zone) is learned.
+
+``act(obs)`` returns the motion and keeps its step fraction in ``last_step_fraction`` (``act_sized`` returns both);
+the policy takes the action as executed and tracks the commanded pose, the step count and the net descent from the
+actions it returned, as the robot's own proprioception (nothing comes from the cell's ground truth).
+``learn(obs, action, obs_after)`` hands the outcome of that action to the policy. Execute each action at its step
+fraction (``env.unwrapped.step_sized(action, fraction)``; ``run_episode`` does) and call ``learn`` after every step,
+also with learning off: the default controller's memory of visited poses and reversed axes is updated there.
+
+With the same profile on both sides, ``Nnc`` on ``PegInHoleEnv`` makes the motions and step fractions ``blindfold
+insert`` makes, except where the Rust insertion loop steps in itself: the default profile lifts the arm and retries
+after the error zone or a limit cycle (a commanded pose visited 3 times), which the environment ends as an episode
+(error zone) or does not detect (limit cycle). The paper's profile has neither.
 """
 
 from __future__ import annotations
@@ -18,10 +38,15 @@ PROFILES = ("default", "paper")
 
 
 def profile_config(profile):
-    """The controller configuration (TOML text) of a named profile; ``None`` is the controller's defaults."""
+    """The controller configuration (TOML text) of a named profile: ``configs/paper.toml`` for ``"paper"``, ``None``
+    (every key at its default: the default controller) for ``"default"``."""
+    _check_profile(profile)
+    return _native.profile_toml(profile)
+
+
+def _check_profile(profile):
     if profile not in PROFILES:
         raise ValueError(f"profile = {profile!r}: expected one of {list(PROFILES)}")
-    return _native.profile_toml(profile)
 
 
 def _pattern(obs, name):
@@ -34,46 +59,89 @@ def _pattern(obs, name):
     return a
 
 
+def _force(v, name):
+    if v is None:
+        return None
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} = {v!r} must be a number (F of eq. 2) or None")
+    return float(v)
+
+
+def _action(action):
+    if isinstance(action, np.ndarray) and action.shape == ():
+        action = action.item()
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not 0 <= action < 12:
+        raise ValueError(f"action {action!r} is not a primitive motion: expected an integer in 0..12")
+    return int(action)
+
+
 class Nnc:
-    """The NNC: knowledge (the PKB, then what it learns), the pattern scaling and the selection module.
+    """The NNC: its decision policy over its knowledge (the PKB, then what it learns) (see the module docs).
 
     Parameters
     ----------
     profile : {"default", "paper"}
-        The controller configuration (network parameters, thresholds, scaling).
+        The controller: ``"default"`` the default (exploring) controller, ``"paper"`` the paper's NNC.
     pkb : None, path, or JSON text
         The primitive knowledge base; None is the shipped one (``data/pkb.json``).
     learning : bool
         On-line learning (``blindfold insert --learning on|off``).
     config : str or None
-        Controller configuration as TOML text, instead of a profile.
+        Controller configuration as TOML text, instead of a profile (its ``policy.kind`` picks the policy).
+
+    Attributes
+    ----------
+    last_step_fraction : float or None
+        The step fraction of the action ``act`` returned last, in (0, 1] (always 1 for the paper's NNC).
+    episode_step_fractions : list of float
+        The step fractions of the actions of the last ``run_episode``.
     """
 
     def __init__(self, profile="default", pkb=None, learning=True, config=None):
-        toml = config if config is not None else profile_config(profile)
+        if config is None:
+            _check_profile(profile)
         if pkb is not None and not (isinstance(pkb, str) and pkb.lstrip().startswith("{")):
             with open(os.fspath(pkb), encoding="utf-8") as f:  # a path; JSON text is passed as it is
                 pkb = f.read()
-        self.profile = profile
-        self._policy = _native.NncPolicy(toml, pkb, bool(learning))
+        self.profile = profile if config is None else None
+        self._policy = _native.NncPolicy(config, pkb, bool(learning), profile if config is None else "default")
+        self.last_step_fraction = None
+        self.episode_step_fractions = []
 
-    def act(self, obs):
-        """The motion (0..12, PKB order) the network predicts for the pattern ``obs``."""
-        return self._policy.act(_pattern(obs, "obs"))
+    @property
+    def policy(self):
+        """The decision policy: ``"exploring"`` (the default controller) or ``"paper"``."""
+        return self._policy.policy_name
+
+    def act_sized(self, obs, force_n=None):
+        """The policy's decision on the pattern ``obs``: ``(motion, step_fraction)``, the motion 0..12 in PKB order and
+        the fraction of the primitive step to make it at, in (0, 1]. The action is taken as executed (the commanded
+        pose moves by it). ``force_n``: F of eq. (2) of the reading (``info["force_n"]``); recomputed from the
+        pattern when absent."""
+        a, f = self._policy.act(_pattern(obs, "obs"), _force(force_n, "force_n"))
+        self.last_step_fraction = f
+        return a, f
+
+    def act(self, obs, force_n=None):
+        """The motion (0..12, PKB order) the policy chooses for the pattern ``obs``; its step fraction is in
+        ``last_step_fraction`` (see :meth:`act_sized`)."""
+        return self.act_sized(obs, force_n)[0]
 
     def learn(self, obs, action, obs_after, force_before=None, force_after=None):
-        """Learns ``(obs, action)`` when the selection module says so; returns whether it did.
+        """Hands the outcome of the action ``act`` returned last to the policy, which learns ``(obs, action)`` when
+        the selection module lets it; returns whether a pair was learned. ``action`` must be that action (ValueError
+        otherwise, or without a preceding ``act``).
 
         ``force_before``/``force_after``: F of eq. (2) of the two readings (``info["force_n"]`` of the environment);
         recomputed from the patterns when absent."""
-        if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) or not 0 <= action < 12:
-            raise ValueError(f"action {action!r} is not a primitive motion: expected an integer in 0..12")
-        return self._policy.learn(_pattern(obs, "obs"), int(action), _pattern(obs_after, "obs_after"),
-                                  force_before, force_after)
+        return self._policy.learn(_pattern(obs, "obs"), _action(action), _pattern(obs_after, "obs_after"),
+                                  _force(force_before, "force_before"), _force(force_after, "force_after"))
 
-    def new_episode(self, geometry=None):
-        """Marks the start of an episode (numbering of learned pairs); the knowledge is kept."""
-        self._policy.new_episode(geometry)
+    def new_episode(self, geometry=None, seed=None):
+        """Starts an episode: the policy forgets its per-episode memory and the commanded pose, step count and net
+        descent restart at 0; the knowledge is kept. ``geometry`` and ``seed`` are recorded with the pairs learned
+        (provenance only)."""
+        self._policy.new_episode(geometry, None if seed is None else int(seed))
 
     @property
     def categories(self):
@@ -85,17 +153,37 @@ class Nnc:
         """Pairs learned on-line so far."""
         return self._policy.learned_pairs
 
+    @property
+    def net_descent(self):
+        """Net descent of the actions returned in this episode (Z- minus Z+ steps)."""
+        return self._policy.net_descent
+
+    @property
+    def commanded(self):
+        """The commanded pose relative to the episode's start, ``[x, y, z]`` m and ``[rx, ry, rz]`` rad: the sum of the
+        increments of the actions returned in this episode."""
+        return np.asarray(self._policy.commanded)
+
     def run_episode(self, env, seed=None, options=None):
-        """One episode on ``env`` (a :class:`blindfold.PegInHoleEnv` with ``observation="pattern"``): act, step,
-        learn, until terminated or truncated. Returns ``(actions, info)`` with the final ``info``."""
+        """One episode on ``env`` (a :class:`blindfold.PegInHoleEnv` with ``observation="pattern"``, possibly
+        wrapped): act, step at the action's fraction (``env.unwrapped.step_sized``, so wrappers' ``step`` is
+        bypassed), learn, until terminated or truncated. Returns ``(actions, info)`` with the final ``info``; the
+        step fractions are in ``episode_step_fractions``."""
         obs, info = env.reset(seed=seed, options=options)
-        self.new_episode((options or {}).get("geometry"))
-        actions = []
+        self.new_episode(info.get("geometry"), info.get("seed"))
+        step = env.unwrapped.step_sized
+        actions, fractions = [], []
+        self.episode_step_fractions = fractions
+        if info["outcome"] != "running":  # in the error zone (or a fault) before any motion
+            return actions, info
         while True:
-            a = self.act(obs)
-            obs_after, _, terminated, truncated, info_after = env.step(a)
+            a, f = self.act_sized(obs, info["force_n"])
+            obs_after, _, terminated, truncated, info_after = step(a, f)
             actions.append(a)
-            if info_after["outcome"] not in ("error_zone", "cell_fault"):
+            fractions.append(f)
+            # As the insertion loop: every valid reading after a motion goes to the policy (a saturated sensor or a
+            # fault gives none).
+            if info_after["outcome"] != "cell_fault" and not info_after["saturated"]:
                 self.learn(obs, a, obs_after, info["force_n"], info_after["force_n"])
             obs, info = obs_after, info_after
             if terminated or truncated:

@@ -63,50 +63,131 @@ def test_truncated_at_the_step_budget_and_terminated_when_inserted():
         env.step(5)
 
 
-def insert_with_cli(cli, repo, tmp_path, geometry, offset, seed, learning):
-    out = tmp_path / f"insert-{geometry}-{seed}-{learning}.json"
+def insert_with_cli(cli, repo, tmp_path, profile, geometry, offset, seed, learning):
+    out = tmp_path / f"insert-{profile}-{geometry}-{seed}-{learning}.json"
     args = ["insert", "--geometry", geometry, "--offset", ",".join(map(str, offset)), "--seed", seed,
             "--learning", learning, "--json", out]
-    paper = repo / "configs" / "paper.toml"
-    if paper.exists():
-        args += ["--config", paper]
+    if profile == "paper":
+        args += ["--config", repo / "configs" / "paper.toml"]  # without --config the CLI runs the default controller
     run_cli(cli, *args, check=False)  # exits 1 when the insertion fails; the record is written either way
     return json.loads(out.read_text())
 
 
+@pytest.mark.parametrize("profile", ["paper", "default"])
 @pytest.mark.parametrize("geometry, offset, seed, learning", [
     ("circular", [-0.8, -0.4, 0.0], 1, "on"),
     ("circular", [-0.8, -0.4, 0.0], 1, "off"),
     ("square", [-2.5, -2.5, 0.0], 5, "on"),
     ("radiused-square", [1.2, -0.7, 3.0], 9, "on"),
 ])
-def test_nnc_policy_makes_the_motions_of_blindfold_insert(blindfold_cli, repo, tmp_path, geometry, offset, seed,
-                                                          learning):
-    record = insert_with_cli(blindfold_cli, repo, tmp_path, geometry, offset, seed, learning)
-    cli_motions = [s["motion"] for s in record["trace"] if s["motion"] is not None]
-    cli_forces = [s["force_before"] for s in record["trace"] if s["motion"] is not None]
-    env = PegInHoleEnv(profile="paper")
-    nnc = Nnc(profile="paper", learning=learning == "on")
-    obs, info = env.reset(seed=seed, options={"geometry": geometry, "offset_mm": offset[:2], "rz_deg": offset[2]})
-    actions, forces, learned = [], [], 0
+def test_nnc_policy_makes_the_motions_of_blindfold_insert(blindfold_cli, repo, tmp_path, profile, geometry, offset,
+                                                          seed, learning):
+    """``Nnc`` on ``PegInHoleEnv`` makes the motions and step fractions of ``blindfold insert`` and sees its readings.
+
+    The cases are ones where the Rust insertion loop does not step in itself: no lift-and-retry recovery and no
+    limit-cycle stop (the default profile has both; the per-step API leaves them to the caller, and the environment
+    ends an episode in the error zone). The first assertion checks that this still holds."""
+    record = insert_with_cli(blindfold_cli, repo, tmp_path, profile, geometry, offset, seed, learning)
+    assert not any(s["recovery"] for s in record["trace"]) and "limit" not in json.dumps(record["outcome"]), \
+        "the insertion loop recovered or stopped a limit cycle: pick another case"
+    steps = [s for s in record["trace"] if s["motion"] is not None]
+    cli_motions = [s["motion"] for s in steps]
+    cli_fractions = [s["step_fraction"] for s in steps]
+    cli_forces = [s["force_before"] for s in steps]
+    options = {"geometry": geometry, "offset_mm": offset[:2], "rz_deg": offset[2]}
+    env = PegInHoleEnv(profile=profile)
+    nnc = Nnc(profile=profile, learning=learning == "on")
+    assert nnc.policy == ("paper" if profile == "paper" else "exploring")
+    obs, info = env.reset(seed=seed, options=options)
+    nnc.new_episode(geometry, seed)
+    actions, fractions, forces, learned = [], [], [], 0
     while True:
-        a = nnc.act(obs)
+        a, f = nnc.act_sized(obs, info["force_n"])
+        assert nnc.last_step_fraction == f
         forces.append(info["force_n"])
-        obs_after, _, terminated, truncated, info_after = env.step(a)
+        obs_after, _, terminated, truncated, info_after = env.unwrapped.step_sized(a, f)
+        assert info_after["step_fraction"] == f
         actions.append(a)
-        if info_after["outcome"] not in ("error_zone", "cell_fault"):
+        fractions.append(f)
+        if info_after["outcome"] != "cell_fault" and not info_after["saturated"]:
             learned += nnc.learn(obs, a, obs_after, info["force_n"], info_after["force_n"])
         obs, info = obs_after, info_after
         if terminated or truncated:
             break
     assert [MOTION_NAMES[a] for a in actions] == cli_motions
+    assert fractions == cli_fractions
     assert forces == cli_forces  # the same readings, bit for bit
-    assert learned == record["new_patterns"]
+    assert learned == record["new_patterns"] == nnc.learned_pairs
     assert (info["outcome"] == "inserted") == record["success"]
+    assert nnc.net_descent == info["net_descent"]
+    if profile == "paper":
+        assert set(fractions) == {1.0}
     # run_episode is the same loop.
-    again, final = Nnc(profile="paper", learning=learning == "on").run_episode(
-        env, seed=seed, options={"geometry": geometry, "offset_mm": offset[:2], "rz_deg": offset[2]})
+    again_nnc = Nnc(profile=profile, learning=learning == "on")
+    again, final = again_nnc.run_episode(env, seed=seed, options=options)
     assert [MOTION_NAMES[a] for a in again] == cli_motions
+    assert again_nnc.episode_step_fractions == cli_fractions
+    assert again_nnc.learned_pairs == record["new_patterns"]
+
+
+def test_the_default_profile_refines_steps_somewhere_in_these_cases(blindfold_cli, repo, tmp_path):
+    """The equality above covers fractional steps: at least one case makes some (else it would test full steps
+    only)."""
+    env = PegInHoleEnv()
+    fractions = []
+    for geometry, offset, seed in [("circular", [-0.8, -0.4], 1), ("square", [-2.5, -2.5], 5),
+                                   ("radiused-square", [1.2, -0.7], 9)]:
+        nnc = Nnc()
+        nnc.run_episode(env, seed=seed, options={"geometry": geometry, "offset_mm": offset})
+        fractions += nnc.episode_step_fractions
+    assert min(fractions) < 1.0
+
+
+def test_learn_needs_the_action_act_returned():
+    env = PegInHoleEnv()
+    nnc = Nnc()
+    obs, info = env.reset(seed=1, options={"offset_mm": [-0.8, -0.4]})
+    with pytest.raises(ValueError, match="preceding act"):
+        nnc.learn(obs, 5, obs)
+    a = nnc.act(obs)
+    after, *_ = env.step(a)
+    with pytest.raises(ValueError, match="not the action act"):
+        nnc.learn(obs, (a + 1) % 12, after)
+    nnc.learn(obs, a, after)
+    with pytest.raises(ValueError, match="preceding act"):
+        nnc.learn(obs, a, after)  # once per act
+
+
+def test_the_policy_tracks_the_commanded_pose_of_its_actions():
+    nnc = Nnc(profile="paper")
+    env = PegInHoleEnv(profile="paper")
+    obs, info = env.reset(seed=1)  # centred: the PKB answers Z- in free space
+    for _ in range(3):
+        a = nnc.act(obs, info["force_n"])
+        after, _, _, _, info = env.step(a)
+        nnc.learn(obs, a, after)
+        obs = after
+    assert MOTION_NAMES[a] == "Z-" and nnc.net_descent == 3
+    assert nnc.commanded[2] == pytest.approx(-1.5e-3)
+    nnc.new_episode()
+    assert nnc.net_descent == 0 and not nnc.commanded.any()
+
+
+@pytest.mark.parametrize("fraction", [0.0, -0.5, 1.5, float("nan"), True, "half"])
+def test_step_sized_rejects_a_fraction_outside_0_1(fraction):
+    env = PegInHoleEnv()
+    env.reset(seed=1)
+    with pytest.raises(ValueError, match="step fraction"):
+        env.step_sized(5, fraction)
+
+
+def test_a_fractional_step_counts_as_one_motion():
+    env = PegInHoleEnv()
+    env.reset(seed=1)
+    _, _, _, _, full = env.step(5)
+    _, _, _, _, half = env.step_sized(5, 0.5)
+    assert full["step_fraction"] == 1.0 and half["step_fraction"] == 0.5
+    assert half["net_descent"] == 2 and half["motions"] == 2  # counted as the controller counts
 
 
 def test_learn_from_patterns_alone_matches_learn_with_the_readings_forces():

@@ -9,14 +9,14 @@
 //! - [`env`](mod@env): one step of the simulated cell as the controller sees it: [`blindfold_sim::SimCell`] set up with
 //!   [`blindfold_core::TrialSetup::from_mm_deg`] exactly as `blindfold insert` does, the reading scaled with
 //!   [`blindfold_nnc::Scaling`], the end condition and the error zone of [`blindfold_nnc::Controller::insert`].
-//! - [`nnc`]: the controller's decide/learn half on top of the public API of `blindfold-nnc` ([`Knowledge`],
-//!   [`selection::classify`]), and the profile -> configuration mapping.
+//! - [`nnc`]: the controller's own decision policy ([`Policy`]: the paper's NNC or the default exploring
+//!   controller) driven one step at a time, with the step context it tracks itself, and the profile ->
+//!   configuration mapping.
 //!
 //! Every error a caller can cause comes back as a Python `ValueError` with the library's message; nothing here
 //! panics on input (a panic would surface as `pyo3_runtime.PanicException`).
 //!
-//! [`Knowledge`]: blindfold_nnc::Knowledge
-//! [`selection::classify`]: blindfold_nnc::selection::classify
+//! [`Policy`]: blindfold_nnc::Policy
 #![deny(missing_docs)]
 
 pub mod artmap;

@@ -1,0 +1,38 @@
+//! Learning studies: does the controller's on-line learning pay, and by how much, measured on
+//! trials it never trained on?
+//!
+//! A study runs `R` independent learning runs per arm. Each run is a sequence of `N` training
+//! insertions drawn from the task distribution ([`blindfold_nnc::Protocol::random_with`], seeded
+//! per run); at each checkpoint the knowledge is frozen (a clone) and run with learning off on a
+//! fixed held-out test set of `M` trials, drawn from a seed stream disjoint from every training
+//! seed. Every arm meets the same training and the same test trials, so arms compare paired.
+//!
+//! # Design
+//! - **Held-out evaluation, not training success.** Training outcomes mix what the knowledge
+//!   knew with what the insertion taught it; a frozen copy on unseen trials measures only the
+//!   former, the learning curve.
+//! - **Baselines as arms.** `pkb` (the default controller with learning off: what the learning
+//!   must beat), `paper` (the paper's NNC, [`blindfold_nnc::NncConfig::paper`]) and `default`.
+//!   Another baseline (e.g. a spiral search) is another [`ArmKind`] whose trials run another
+//!   [`blindfold_nnc::Policy`] through [`blindfold_nnc::Controller::insert_with`].
+//! - **A fresh simulator per insertion**, seeded by the trial: insertions are independent, so
+//!   they run in parallel (rayon; runs in parallel, and the test trials of a checkpoint in
+//!   parallel) and the record does not depend on the number of threads.
+//! - **Intervals that say how sure**: Wilson for success rates, seeded percentile bootstrap for
+//!   mean motions ([`stats`]); both written here so that the JSON of a seed never changes.
+//! - **Parameters validated once**: [`StudySpec::check`] gives [`StudyParams`], the only input
+//!   [`run_study`] takes.
+#![deny(missing_docs)]
+
+pub mod errors;
+pub mod output;
+pub mod params;
+pub mod stats;
+pub mod study;
+
+pub use errors::StudyError;
+pub use output::{summary_csv, table};
+pub use params::{Arm, ArmKind, StudyParams, StudySpec, TaskSpec, default_checkpoints};
+pub use study::{
+    OutcomeKind, Paired, RunRecord, STUDY_SCHEMA_VERSION, StudyRecord, Summary, Timing, Trial, TrialResult, run_study,
+};

@@ -1,0 +1,575 @@
+//! The study itself: training runs, checkpoints, held-out evaluation, summaries.
+//!
+//! # Seeds
+//! Run `r` draws its training trials with [`Protocol::random_with`] seeded with
+//! [`run_seed`]`(seed, r)`; the test set is drawn the same way with [`test_seed`]`(seed)`. The
+//! two derivations use different streams of [`trial_seed`], and each trial's own seed (its
+//! simulator noise) is [`trial_seed`] of its sequence's seed and its index. [`run_study`] checks
+//! that no test trial has the seed of any training trial before it runs anything.
+//!
+//! # Determinism
+//! Every insertion runs on a fresh simulator from a seed fixed before the study starts, and every
+//! result is collected in the order of its inputs, so the record is the same whatever the number
+//! of threads; only [`Timing`] changes.
+
+use crate::errors::StudyError;
+use crate::params::{Arm, ArmKind, StudyParams};
+use crate::stats::{Describe, Interval, Z95, wilson};
+use blindfold_core::record::Outcome;
+use blindfold_core::{Geometry, TrialSetup, Workcell};
+use blindfold_nnc::campaign::trial_seed;
+use blindfold_nnc::{Controller, InsertionMeta, Knowledge, Pkb, Protocol};
+use blindfold_sim::{SimCell, SimConfig};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// Schema version of [`StudyRecord`] JSON files. Bump it when a field changes meaning or is
+/// removed; adding a field keeps it.
+pub const STUDY_SCHEMA_VERSION: u32 = 1;
+
+/// Stream tags XORed into the study seed so that training, test and bootstrap draws never share a
+/// SplitMix64 stream.
+const TRAIN_STREAM: u64 = 0x7472_6169_6e00_0000;
+const TEST_STREAM: u64 = 0x7465_7374_0000_0000;
+const BOOTSTRAP_STREAM: u64 = 0x626f_6f74_0000_0000;
+
+/// The seed of run `run`'s (0-based) training sequence.
+pub fn run_seed(study_seed: u64, run: usize) -> u64 {
+    trial_seed(study_seed ^ TRAIN_STREAM, run + 1)
+}
+
+/// The seed of the held-out test sequence.
+pub fn test_seed(study_seed: u64) -> u64 {
+    trial_seed(study_seed ^ TEST_STREAM, 0)
+}
+
+/// One trial: where the peg starts and the seed of the simulator's noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Trial {
+    /// 1-based index in its sequence.
+    pub index: usize,
+    /// Parts.
+    pub geometry: Geometry,
+    /// Start offset (dx, dy), mm.
+    pub offset_mm: [f64; 2],
+    /// Start orientation offset about z, degrees.
+    pub offset_deg: f64,
+    /// The trial's seed.
+    pub seed: u64,
+}
+
+impl Trial {
+    /// Whether two trials start alike (same parts, offset and orientation), whatever their seeds.
+    pub fn same_start(&self, other: &Trial) -> bool {
+        self.geometry == other.geometry && self.offset_mm == other.offset_mm && self.offset_deg == other.offset_deg
+    }
+}
+
+fn draw(seed: u64, n: usize, params: &StudyParams) -> Vec<Trial> {
+    Protocol::random_with(n, seed, &params.task().random_spec())
+        .insertions
+        .iter()
+        .map(|p| Trial {
+            index: p.index,
+            geometry: p.geometry,
+            offset_mm: p.offset_mm,
+            offset_deg: p.offset_deg,
+            seed: trial_seed(seed, p.index),
+        })
+        .collect()
+}
+
+/// Run `run`'s training trials (0-based run).
+pub fn training_trials(params: &StudyParams, run: usize) -> Vec<Trial> {
+    draw(run_seed(params.seed(), run), params.train(), params)
+}
+
+/// The held-out test trials.
+pub fn test_trials(params: &StudyParams) -> Vec<Trial> {
+    draw(test_seed(params.seed()), params.test(), params)
+}
+
+/// Fails when a test trial has the seed of a training trial (then it would be the same trial:
+/// the seed fixes the simulator's noise, and a training trial's start derives from the same
+/// stream). Returns how many test trials merely *start* like some training trial (a coincidence
+/// of the 0.01 mm offset grid, or every trial at `max_offset_mm = 0`), which the record reports.
+pub fn check_held_out(test: &[Trial], training: &[Vec<Trial>]) -> Result<usize, StudyError> {
+    let mut coincident = 0;
+    for t in test {
+        let mut starts_alike = false;
+        for (run, seq) in training.iter().enumerate() {
+            for u in seq {
+                if u.seed == t.seed {
+                    return Err(StudyError::HeldOutOverlap { test_index: t.index, run, train_index: u.index });
+                }
+                starts_alike |= u.same_start(t);
+            }
+        }
+        coincident += usize::from(starts_alike);
+    }
+    Ok(coincident)
+}
+
+/// How an insertion ended, without the details ([`Outcome`]'s kinds).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OutcomeKind {
+    /// [`Outcome::Inserted`].
+    Inserted,
+    /// [`Outcome::ErrorZone`].
+    ErrorZone,
+    /// [`Outcome::StepBudgetExhausted`].
+    StepBudgetExhausted,
+    /// [`Outcome::CellFault`].
+    CellFault,
+    /// [`Outcome::LimitCycle`].
+    LimitCycle,
+    /// An outcome added to [`Outcome`] after this crate was written.
+    Other,
+}
+
+impl OutcomeKind {
+    /// Every kind, in report order.
+    pub const ALL: [OutcomeKind; 6] = [
+        OutcomeKind::Inserted,
+        OutcomeKind::ErrorZone,
+        OutcomeKind::StepBudgetExhausted,
+        OutcomeKind::CellFault,
+        OutcomeKind::LimitCycle,
+        OutcomeKind::Other,
+    ];
+
+    /// The kind of `outcome`.
+    pub fn of(outcome: &Outcome) -> Self {
+        match outcome {
+            Outcome::Inserted => OutcomeKind::Inserted,
+            Outcome::ErrorZone { .. } => OutcomeKind::ErrorZone,
+            Outcome::StepBudgetExhausted { .. } => OutcomeKind::StepBudgetExhausted,
+            Outcome::CellFault(_) => OutcomeKind::CellFault,
+            Outcome::LimitCycle { .. } => OutcomeKind::LimitCycle,
+            _ => OutcomeKind::Other,
+        }
+    }
+
+    /// The kind's name, as in the campaign records (`error-zone`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            OutcomeKind::Inserted => "inserted",
+            OutcomeKind::ErrorZone => "error-zone",
+            OutcomeKind::StepBudgetExhausted => "step-budget-exhausted",
+            OutcomeKind::CellFault => "cell-fault",
+            OutcomeKind::LimitCycle => "limit-cycle",
+            OutcomeKind::Other => "other",
+        }
+    }
+}
+
+/// What one insertion of a study gave.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// The trial's index in its sequence (1-based).
+    pub trial: usize,
+    /// How it ended.
+    pub outcome: OutcomeKind,
+    /// Motions other than Z-.
+    pub alignment_motions: usize,
+    /// All motions.
+    pub total_motions: usize,
+    /// Pairs learned (0 on test trials: learning is off there).
+    pub learned: usize,
+    /// Wall time of the insertion, cell construction included (not serialised: it changes
+    /// from run to run).
+    #[serde(skip)]
+    pub wall: Duration,
+}
+
+impl TrialResult {
+    /// Whether the end condition was reached.
+    pub fn inserted(&self) -> bool {
+        self.outcome == OutcomeKind::Inserted
+    }
+}
+
+/// Runs `trial` on a fresh simulator with `controller`, learning into `knowledge` if `learning`.
+pub fn run_trial(
+    sim: &SimConfig,
+    controller: &Controller,
+    knowledge: &mut Knowledge,
+    trial: &Trial,
+    learning: bool,
+    phase: &'static str,
+) -> Result<TrialResult, StudyError> {
+    let started = Instant::now();
+    let mut cell = SimCell::new(sim.clone())?;
+    let setup = TrialSetup::from_mm_deg(trial.geometry, trial.offset_mm, trial.offset_deg, trial.seed);
+    cell.begin_trial(&setup).map_err(|source| StudyError::Setup {
+        phase,
+        index: trial.index,
+        seed: trial.seed,
+        source,
+    })?;
+    let meta = InsertionMeta { index: trial.index, geometry: trial.geometry, learning, seed: trial.seed };
+    let run = controller.insert(&mut cell, knowledge, &meta)?;
+    Ok(TrialResult {
+        trial: trial.index,
+        outcome: OutcomeKind::of(&run.outcome),
+        alignment_motions: run.alignment_motions,
+        total_motions: run.total_motions,
+        learned: run.learned.len(),
+        wall: started.elapsed(),
+    })
+}
+
+/// The held-out evaluation of one checkpoint of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckpointEval {
+    /// Training insertions done before it.
+    pub after: usize,
+    /// Learned pairs in the frozen knowledge.
+    pub learned_pairs: usize,
+    /// ARTa categories of the frozen knowledge.
+    pub categories: usize,
+    /// The test trials, in test-set order.
+    pub test: Vec<TrialResult>,
+}
+
+/// One arm's learning run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunRecord {
+    /// The arm.
+    pub arm: ArmKind,
+    /// The run (0-based).
+    pub run: usize,
+    /// The run's training seed ([`run_seed`]).
+    pub seed: u64,
+    /// The training insertions, in order (up to the last checkpoint).
+    pub training: Vec<TrialResult>,
+    /// The evaluations, one per checkpoint.
+    pub checkpoints: Vec<CheckpointEval>,
+}
+
+/// One arm's learning run: train in order, and at each checkpoint freeze a clone of the knowledge
+/// and run every test trial on its own copy of it with learning off (in parallel).
+fn run_arm(
+    params: &StudyParams,
+    arm: &Arm,
+    run: usize,
+    train: &[Trial],
+    test: &[Trial],
+    pkb: &Pkb,
+    progress: &(dyn Fn() + Sync),
+) -> Result<RunRecord, StudyError> {
+    let controller = Controller::new(arm.config);
+    let mut knowledge = Knowledge::from_pkb(pkb, arm.config.network())?;
+    let mut training = Vec::with_capacity(train.len());
+    let mut checkpoints = Vec::with_capacity(params.checkpoints().len());
+    for &after in params.checkpoints() {
+        for trial in &train[training.len()..after] {
+            training.push(run_trial(params.sim(), &controller, &mut knowledge, trial, arm.learning, "training")?);
+            progress();
+        }
+        let frozen = knowledge.clone();
+        let results = test
+            .par_iter()
+            .map(|trial| {
+                let mut copy = frozen.clone();
+                let r = run_trial(params.sim(), &controller, &mut copy, trial, false, "test");
+                progress();
+                r
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        checkpoints.push(CheckpointEval {
+            after,
+            learned_pairs: frozen.learned().len(),
+            categories: frozen.categories(),
+            test: results,
+        });
+    }
+    Ok(RunRecord { arm: arm.kind, run, seed: run_seed(params.seed(), run), training, checkpoints })
+}
+
+/// Counts of test outcomes by kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct OutcomeCounts {
+    /// Inserted.
+    pub inserted: usize,
+    /// Stopped in the error zone.
+    pub error_zone: usize,
+    /// Ran out of steps.
+    pub step_budget_exhausted: usize,
+    /// The cell failed.
+    pub cell_fault: usize,
+    /// Stopped in a limit cycle.
+    pub limit_cycle: usize,
+    /// Any other outcome.
+    pub other: usize,
+}
+
+impl OutcomeCounts {
+    fn add(&mut self, kind: OutcomeKind) {
+        *match kind {
+            OutcomeKind::Inserted => &mut self.inserted,
+            OutcomeKind::ErrorZone => &mut self.error_zone,
+            OutcomeKind::StepBudgetExhausted => &mut self.step_budget_exhausted,
+            OutcomeKind::CellFault => &mut self.cell_fault,
+            OutcomeKind::LimitCycle => &mut self.limit_cycle,
+            OutcomeKind::Other => &mut self.other,
+        } += 1;
+    }
+
+    /// The count of `kind`.
+    pub fn get(&self, kind: OutcomeKind) -> usize {
+        match kind {
+            OutcomeKind::Inserted => self.inserted,
+            OutcomeKind::ErrorZone => self.error_zone,
+            OutcomeKind::StepBudgetExhausted => self.step_budget_exhausted,
+            OutcomeKind::CellFault => self.cell_fault,
+            OutcomeKind::LimitCycle => self.limit_cycle,
+            OutcomeKind::Other => self.other,
+        }
+    }
+}
+
+/// One arm at one checkpoint, over every run's test trials (runs x test trials).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// The arm.
+    pub arm: ArmKind,
+    /// Training insertions done.
+    pub checkpoint: usize,
+    /// Test insertions (runs x test trials).
+    pub trials: usize,
+    /// Of which inserted.
+    pub inserted: usize,
+    /// `inserted / trials`.
+    pub success_rate: f64,
+    /// Wilson 95% interval of the success rate, treating the trials as independent (trials of one
+    /// run share its knowledge, so read it beside `success_rate_per_run`).
+    pub success_ci95: Option<Interval>,
+    /// Success rate of each run's test set, in run order.
+    pub success_rate_per_run: Vec<f64>,
+    /// Alignment motions of the inserted trials.
+    pub alignment_motions: Describe,
+    /// All motions of the inserted trials.
+    pub total_motions: Describe,
+    /// Outcomes by kind.
+    pub outcomes: OutcomeCounts,
+    /// Mean learned pairs in the frozen knowledge over runs.
+    pub learned_pairs_mean: f64,
+    /// Learned pairs of each run's frozen knowledge.
+    pub learned_pairs_per_run: Vec<usize>,
+}
+
+/// Two arms on the same test trials at one checkpoint, paired by run and trial.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Paired {
+    /// The arm subtracted.
+    pub baseline: ArmKind,
+    /// The arm compared.
+    pub arm: ArmKind,
+    /// Training insertions done.
+    pub checkpoint: usize,
+    /// Pairs where both inserted.
+    pub both_inserted: usize,
+    /// Pairs where only the baseline inserted.
+    pub only_baseline_inserted: usize,
+    /// Pairs where only the arm inserted.
+    pub only_arm_inserted: usize,
+    /// `arm - baseline` alignment motions over the pairs both inserted (negative: the arm needs
+    /// fewer).
+    pub alignment_difference: Describe,
+    /// `arm - baseline` total motions over the pairs both inserted.
+    pub total_difference: Describe,
+}
+
+/// Time spent; the only part of a record that changes with the machine and the thread count.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Timing {
+    /// Wall time of the study, s.
+    pub wall_s: f64,
+    /// Insertions run (training and test).
+    pub insertions: usize,
+    /// Threads of the pool the study ran on.
+    pub threads: usize,
+    /// Sum of the insertions' own wall times, s (busy thread time).
+    pub busy_s: f64,
+    /// `insertions / wall_s`.
+    pub insertions_per_s: f64,
+    /// `insertions_per_s / threads`.
+    pub insertions_per_s_per_thread: f64,
+}
+
+/// Everything a study gives: what was run, every insertion's result, the summaries.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StudyRecord {
+    /// [`STUDY_SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// Version of the software that ran it.
+    pub tool_version: String,
+    /// The command line that ran it (empty when run from code).
+    pub command_line: Vec<String>,
+    /// The validated parameters, with each arm's full controller configuration and the
+    /// simulator's.
+    pub params: StudyParams,
+    /// The held-out test set's seed ([`test_seed`]).
+    pub test_seed: u64,
+    /// The held-out test trials.
+    pub test_trials: Vec<Trial>,
+    /// Each run's training trials (the same for every arm).
+    pub training_trials: Vec<Vec<Trial>>,
+    /// Test trials that start like some training trial (different seeds, so different trials).
+    pub test_starts_seen_in_training: usize,
+    /// One record per arm and run, arm-major.
+    pub runs: Vec<RunRecord>,
+    /// One per arm and checkpoint, arm-major.
+    pub summary: Vec<Summary>,
+    /// Every pair of arms (earlier arm as baseline) at every checkpoint.
+    pub paired: Vec<Paired>,
+    /// Time spent.
+    pub timing: Timing,
+}
+
+/// Runs a study on the rayon pool it is called in (wrap it in `ThreadPool::install` to choose
+/// the threads). `progress` is called after every insertion, from any thread.
+///
+/// ```no_run
+/// use blindfold_study::{StudySpec, run_study};
+/// let params = StudySpec { runs: 2, train: 10, test: 10, ..StudySpec::default() }.check()?;
+/// let record = run_study(&params, &blindfold_nnc::Pkb::shipped()?, &|| ())?;
+/// println!("{}", blindfold_study::table(&record));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// [`StudyError::HeldOutOverlap`] before anything runs; a simulator, setup or controller error of
+/// any insertion (cell failures during an insertion are outcomes, not errors).
+pub fn run_study(params: &StudyParams, pkb: &Pkb, progress: &(dyn Fn() + Sync)) -> Result<StudyRecord, StudyError> {
+    let started = Instant::now();
+    let training: Vec<Vec<Trial>> = (0..params.runs()).map(|r| training_trials(params, r)).collect();
+    let test = test_trials(params);
+    let coincident = check_held_out(&test, &training)?;
+    let jobs: Vec<(&Arm, usize)> =
+        params.arms().iter().flat_map(|arm| (0..params.runs()).map(move |r| (arm, r))).collect();
+    let runs = jobs
+        .par_iter()
+        .map(|&(arm, r)| run_arm(params, arm, r, &training[r], &test, pkb, progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    let wall = started.elapsed().as_secs_f64();
+    let results = || runs.iter().flat_map(|r| r.training.iter().chain(r.checkpoints.iter().flat_map(|c| &c.test)));
+    let insertions = results().count();
+    let busy_s = results().map(|t| t.wall.as_secs_f64()).sum();
+    let threads = rayon::current_num_threads();
+    let per_s = insertions as f64 / wall.max(1e-9);
+    Ok(StudyRecord {
+        schema_version: STUDY_SCHEMA_VERSION,
+        tool_version: env!("CARGO_PKG_VERSION").to_string(),
+        command_line: Vec::new(),
+        params: params.clone(),
+        test_seed: test_seed(params.seed()),
+        test_trials: test,
+        training_trials: training,
+        test_starts_seen_in_training: coincident,
+        summary: summarise(params, &runs),
+        paired: compare(params, &runs),
+        runs,
+        timing: Timing {
+            wall_s: wall,
+            insertions,
+            threads,
+            busy_s,
+            insertions_per_s: per_s,
+            insertions_per_s_per_thread: per_s / threads as f64,
+        },
+    })
+}
+
+/// The seed of the `k`-th bootstrap of a study.
+fn bootstrap_seed(study_seed: u64, k: usize) -> u64 {
+    trial_seed(study_seed ^ BOOTSTRAP_STREAM, k + 1)
+}
+
+/// The records of one arm, in run order.
+fn arm_runs(runs: &[RunRecord], arm: ArmKind) -> impl Iterator<Item = &RunRecord> {
+    runs.iter().filter(move |r| r.arm == arm)
+}
+
+fn summarise(params: &StudyParams, runs: &[RunRecord]) -> Vec<Summary> {
+    let n_ck = params.checkpoints().len();
+    let b = params.bootstrap_resamples();
+    let mut out = Vec::new();
+    for (ai, arm) in params.arms().iter().enumerate() {
+        for (ci, &checkpoint) in params.checkpoints().iter().enumerate() {
+            let evals: Vec<&CheckpointEval> = arm_runs(runs, arm.kind).map(|r| &r.checkpoints[ci]).collect();
+            let tests: Vec<&TrialResult> = evals.iter().flat_map(|e| &e.test).collect();
+            let mut outcomes = OutcomeCounts::default();
+            tests.iter().for_each(|t| outcomes.add(t.outcome));
+            let ok: Vec<&&TrialResult> = tests.iter().filter(|t| t.inserted()).collect();
+            let align: Vec<f64> = ok.iter().map(|t| t.alignment_motions as f64).collect();
+            let total: Vec<f64> = ok.iter().map(|t| t.total_motions as f64).collect();
+            let k = 2 * (ai * n_ck + ci);
+            let learned: Vec<usize> = evals.iter().map(|e| e.learned_pairs).collect();
+            out.push(Summary {
+                arm: arm.kind,
+                checkpoint,
+                trials: tests.len(),
+                inserted: outcomes.inserted,
+                success_rate: outcomes.inserted as f64 / tests.len() as f64,
+                success_ci95: wilson(outcomes.inserted, tests.len(), Z95),
+                success_rate_per_run: evals
+                    .iter()
+                    .map(|e| e.test.iter().filter(|t| t.inserted()).count() as f64 / e.test.len() as f64)
+                    .collect(),
+                alignment_motions: Describe::of(&align, b, bootstrap_seed(params.seed(), k)),
+                total_motions: Describe::of(&total, b, bootstrap_seed(params.seed(), k + 1)),
+                outcomes,
+                learned_pairs_mean: learned.iter().sum::<usize>() as f64 / learned.len() as f64,
+                learned_pairs_per_run: learned,
+            });
+        }
+    }
+    out
+}
+
+fn compare(params: &StudyParams, runs: &[RunRecord]) -> Vec<Paired> {
+    let arms = params.arms();
+    let n_ck = params.checkpoints().len();
+    // Summaries use seeds 0..2 * arms * checkpoints; comparisons continue after them.
+    let mut k = 2 * arms.len() * n_ck;
+    let b = params.bootstrap_resamples();
+    let mut out = Vec::new();
+    for (i, base) in arms.iter().enumerate() {
+        for arm in &arms[i + 1..] {
+            for (ci, &checkpoint) in params.checkpoints().iter().enumerate() {
+                let (mut both, mut only_base, mut only_arm) = (0, 0, 0);
+                let (mut d_align, mut d_total) = (Vec::new(), Vec::new());
+                for (rb, ra) in arm_runs(runs, base.kind).zip(arm_runs(runs, arm.kind)) {
+                    for (tb, ta) in rb.checkpoints[ci].test.iter().zip(&ra.checkpoints[ci].test) {
+                        match (tb.inserted(), ta.inserted()) {
+                            (true, true) => {
+                                both += 1;
+                                d_align.push(ta.alignment_motions as f64 - tb.alignment_motions as f64);
+                                d_total.push(ta.total_motions as f64 - tb.total_motions as f64);
+                            }
+                            (true, false) => only_base += 1,
+                            (false, true) => only_arm += 1,
+                            (false, false) => {}
+                        }
+                    }
+                }
+                out.push(Paired {
+                    baseline: base.kind,
+                    arm: arm.kind,
+                    checkpoint,
+                    both_inserted: both,
+                    only_baseline_inserted: only_base,
+                    only_arm_inserted: only_arm,
+                    alignment_difference: Describe::of(&d_align, b, bootstrap_seed(params.seed(), k)),
+                    total_difference: Describe::of(&d_total, b, bootstrap_seed(params.seed(), k + 1)),
+                });
+                k += 2;
+            }
+        }
+    }
+    out
+}

@@ -484,7 +484,10 @@ pub fn run_study(params: &StudyParams, pkb: &Pkb, progress: &(dyn Fn() + Sync)) 
     })
 }
 
-/// The seed of the `k`-th bootstrap of a study.
+/// The bootstrap seed of statistic `k` (0: alignment motions, 1: total motions, 2 and 3: their
+/// paired differences). It does not depend on the arm or the checkpoint (common random numbers):
+/// two arms with the same sample get the same interval, so a difference between their intervals
+/// is a difference between their trials, never between their resampling draws.
 fn bootstrap_seed(study_seed: u64, k: usize) -> u64 {
     trial_seed(study_seed ^ BOOTSTRAP_STREAM, k + 1)
 }
@@ -495,10 +498,9 @@ fn arm_runs(runs: &[RunRecord], arm: ArmKind) -> impl Iterator<Item = &RunRecord
 }
 
 fn summarise(params: &StudyParams, runs: &[RunRecord]) -> Vec<Summary> {
-    let n_ck = params.checkpoints().len();
     let b = params.bootstrap_resamples();
     let mut out = Vec::new();
-    for (ai, arm) in params.arms().iter().enumerate() {
+    for arm in params.arms() {
         for (ci, &checkpoint) in params.checkpoints().iter().enumerate() {
             let evals: Vec<&CheckpointEval> = arm_runs(runs, arm.kind).map(|r| &r.checkpoints[ci]).collect();
             let tests: Vec<&TrialResult> = evals.iter().flat_map(|e| &e.test).collect();
@@ -507,7 +509,6 @@ fn summarise(params: &StudyParams, runs: &[RunRecord]) -> Vec<Summary> {
             let ok: Vec<&&TrialResult> = tests.iter().filter(|t| t.inserted()).collect();
             let align: Vec<f64> = ok.iter().map(|t| t.alignment_motions as f64).collect();
             let total: Vec<f64> = ok.iter().map(|t| t.total_motions as f64).collect();
-            let k = 2 * (ai * n_ck + ci);
             let learned: Vec<usize> = evals.iter().map(|e| e.learned_pairs).collect();
             out.push(Summary {
                 arm: arm.kind,
@@ -520,8 +521,8 @@ fn summarise(params: &StudyParams, runs: &[RunRecord]) -> Vec<Summary> {
                     .iter()
                     .map(|e| e.test.iter().filter(|t| t.inserted()).count() as f64 / e.test.len() as f64)
                     .collect(),
-                alignment_motions: Describe::of(&align, b, bootstrap_seed(params.seed(), k)),
-                total_motions: Describe::of(&total, b, bootstrap_seed(params.seed(), k + 1)),
+                alignment_motions: Describe::of(&align, b, bootstrap_seed(params.seed(), 0)),
+                total_motions: Describe::of(&total, b, bootstrap_seed(params.seed(), 1)),
                 outcomes,
                 learned_pairs_mean: learned.iter().sum::<usize>() as f64 / learned.len() as f64,
                 learned_pairs_per_run: learned,
@@ -533,9 +534,6 @@ fn summarise(params: &StudyParams, runs: &[RunRecord]) -> Vec<Summary> {
 
 fn compare(params: &StudyParams, runs: &[RunRecord]) -> Vec<Paired> {
     let arms = params.arms();
-    let n_ck = params.checkpoints().len();
-    // Summaries use seeds 0..2 * arms * checkpoints; comparisons continue after them.
-    let mut k = 2 * arms.len() * n_ck;
     let b = params.bootstrap_resamples();
     let mut out = Vec::new();
     for (i, base) in arms.iter().enumerate() {
@@ -564,10 +562,9 @@ fn compare(params: &StudyParams, runs: &[RunRecord]) -> Vec<Paired> {
                     both_inserted: both,
                     only_baseline_inserted: only_base,
                     only_arm_inserted: only_arm,
-                    alignment_difference: Describe::of(&d_align, b, bootstrap_seed(params.seed(), k)),
-                    total_difference: Describe::of(&d_total, b, bootstrap_seed(params.seed(), k + 1)),
+                    alignment_difference: Describe::of(&d_align, b, bootstrap_seed(params.seed(), 2)),
+                    total_difference: Describe::of(&d_total, b, bootstrap_seed(params.seed(), 3)),
                 });
-                k += 2;
             }
         }
     }

@@ -33,6 +33,8 @@ enum Command {
     Campaign(cmd::campaign::CampaignArgs),
     /// Run a single insertion.
     Insert(cmd::insert::InsertArgs),
+    /// Learning curves on held-out trials, with intervals, against baselines, on every core.
+    Study(cmd::study::StudyArgs),
     /// Render the figures and the HTML report of a campaign JSON.
     Report(cmd::report::ReportArgs),
     /// Run the hardware emulators (KUKA RSI controller, ATI Net F/T) on loopback.
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Ekb(c) => cmd::ekb::run(c),
         Command::Campaign(a) => cmd::campaign::run(a),
         Command::Insert(a) => cmd::insert::run(a),
+        Command::Study(a) => cmd::study::run(a),
         Command::Report(a) => cmd::report::run(a),
         Command::Emulate(a) => cmd::emulate::run(a),
     };

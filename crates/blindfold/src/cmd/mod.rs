@@ -9,6 +9,7 @@ pub mod insert;
 pub mod pkb;
 pub mod report;
 pub mod sim;
+pub mod study;
 
 use anyhow::Context as _;
 use std::io::Write as _;

@@ -1,0 +1,134 @@
+//! `blindfold study`: learning curves on held-out trials, with intervals, against baselines
+//! (`blindfold-study`).
+
+use super::pkb::{load_config, load_pkb};
+use anyhow::Context as _;
+use blindfold_sim::SimConfig;
+use blindfold_study::{ArmKind, StudySpec, TaskSpec, run_study, summary_csv, table};
+use std::io::IsTerminal as _;
+use std::path::PathBuf;
+
+/// Arguments of `blindfold study`.
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    /// The arms: `pkb` (default controller, learning off), `paper` (the paper's NNC, learning on),
+    /// `default` (default controller, learning on).
+    #[arg(long, value_delimiter = ',', default_value = "pkb,paper,default")]
+    pub arms: Vec<ArmKind>,
+    /// Independent learning runs per arm.
+    #[arg(long, default_value_t = 5)]
+    pub runs: usize,
+    /// Training insertions per run.
+    #[arg(long, default_value_t = 30)]
+    pub train: usize,
+    /// Held-out test trials (the same for every run, checkpoint and arm).
+    #[arg(long, default_value_t = 20)]
+    pub test: usize,
+    /// Evaluation checkpoints, training insertions done (default 0, 5, 10, 20, ... and --train).
+    #[arg(long, value_delimiter = ',')]
+    pub checkpoints: Option<Vec<usize>>,
+    /// Study seed: every run's training trials and the test set derive from it.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Offsets uniform in the disc of this radius, mm.
+    #[arg(long, default_value_t = 2.5, value_name = "MM")]
+    pub max_offset_mm: f64,
+    /// Orientation errors uniform in [-D, D] degrees (square and radiused-square pegs).
+    #[arg(long, default_value_t = 0.0, value_name = "D")]
+    pub max_rz_deg: f64,
+    /// Robot positioning noise, standard deviation per axis of every increment, mm (overrides
+    /// the simulator configuration's `robot.position_noise_std_m`).
+    #[arg(long, value_name = "MM")]
+    pub position_noise_mm: Option<f64>,
+    /// Simulator configuration (TOML, `blindfold_sim::SimConfig`); the defaults when absent.
+    #[arg(long = "sim-config", value_name = "FILE.toml")]
+    pub sim_config: Option<PathBuf>,
+    /// Controller configuration (TOML) of the `pkb` and `default` arms; `paper` is always
+    /// configs/paper.toml.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// PKB file; the embedded default when absent.
+    #[arg(long, value_name = "FILE")]
+    pub pkb: Option<PathBuf>,
+    /// Bootstrap resamples per interval.
+    #[arg(long, default_value_t = 2000)]
+    pub bootstrap_resamples: usize,
+    /// Write the study record (JSON, `blindfold_study::StudyRecord`).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write one row per arm and checkpoint (CSV).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+}
+
+fn sim_config(path: Option<&std::path::Path>) -> anyhow::Result<SimConfig> {
+    match path {
+        None => Ok(SimConfig::default()),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading the simulator configuration {}", path.display()))?;
+            toml::from_str(&text).with_context(|| format!("simulator configuration {}", path.display()))
+        }
+    }
+}
+
+/// Runs `blindfold study`. Threads: rayon's (`RAYON_NUM_THREADS`, default one per core).
+pub fn run(args: StudyArgs) -> anyhow::Result<()> {
+    let default_config = load_config(args.config.as_deref())?;
+    let pkb = load_pkb(args.pkb.as_deref(), &default_config)?;
+    let mut sim = sim_config(args.sim_config.as_deref())?;
+    if let Some(mm) = args.position_noise_mm {
+        if !(mm.is_finite() && mm >= 0.0) {
+            anyhow::bail!("--position-noise-mm {mm} must be a finite standard deviation >= 0");
+        }
+        sim.robot.position_noise_std_m = mm * 1e-3;
+    }
+    let params = StudySpec {
+        runs: args.runs,
+        train: args.train,
+        test: args.test,
+        checkpoints: args.checkpoints,
+        arms: args.arms,
+        seed: args.seed,
+        task: TaskSpec { max_offset_mm: args.max_offset_mm, max_rz_deg: args.max_rz_deg },
+        default_config,
+        sim,
+        bootstrap_resamples: args.bootstrap_resamples,
+    }
+    .check()?;
+    for path in [&args.json, &args.csv].into_iter().flatten() {
+        super::check_writable(path)?;
+    }
+    let last = params.checkpoints().last().copied().unwrap_or(0);
+    let per_run = last + params.checkpoints().len() * params.test();
+    let total = (params.arms().len() * params.runs() * per_run) as u64;
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = indicatif::ProgressBar::new(total);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("study [{bar:30}] {pos}/{len} insertions, {per_sec}, eta {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut record = run_study(&params, &pkb, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    record.command_line = std::env::args().collect();
+    print!("{}", table(&record));
+    let t = &record.timing;
+    println!(
+        "{} insertions in {:.1} s on {} threads: {:.2} insertions/s, {:.2} insertions/s per core ({:.1} s busy)",
+        t.insertions, t.wall_s, t.threads, t.insertions_per_s, t.insertions_per_s_per_thread, t.busy_s
+    );
+    if let Some(path) = &args.json {
+        super::write_atomic(path, (serde_json::to_string_pretty(&record)? + "\n").as_bytes())?;
+        println!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.csv {
+        super::write_atomic(path, summary_csv(&record).as_bytes())?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}

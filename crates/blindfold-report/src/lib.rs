@@ -29,12 +29,14 @@ mod patterns;
 mod render;
 pub mod sample;
 mod space;
+pub mod study;
 mod style;
 pub mod table;
 
 pub use html::{FigureEntry, escape_html, index_html};
 pub use render::{FIGURE_SIZE, ImageFormat};
 pub use space::Projection;
+pub use study::{BandPoint, StudyCurve, render_study_curves};
 
 use blindfold_core::record::{CAMPAIGN_SCHEMA_VERSION, CampaignRecord, InsertionRecord, PatternRecord};
 use plotters::coord::Shift;

@@ -3,6 +3,7 @@
 
 use super::pkb::{load_config, load_pkb};
 use anyhow::Context as _;
+use blindfold_report::{BandPoint, StudyCurve, render_study_curves};
 use blindfold_sim::SimConfig;
 use blindfold_study::{ArmKind, StudySpec, TaskSpec, run_study, summary_csv, table};
 use std::io::IsTerminal as _;
@@ -59,6 +60,40 @@ pub struct StudyArgs {
     /// Write one row per arm and checkpoint (CSV).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Render the learning curves (success rate and alignment motions with interval bands per
+    /// arm) into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+}
+
+/// Each arm's summaries as figure series.
+fn curves(record: &blindfold_study::StudyRecord) -> Vec<StudyCurve> {
+    record
+        .params
+        .arms()
+        .iter()
+        .map(|arm| {
+            let rows: Vec<_> = record.summary.iter().filter(|s| s.arm == arm.kind).collect();
+            let x = |s: &blindfold_study::Summary| s.checkpoint as f64;
+            StudyCurve {
+                name: arm.kind.name().to_string(),
+                success: rows
+                    .iter()
+                    .filter_map(|s| {
+                        let ci = s.success_ci95?;
+                        Some(BandPoint { x: x(s), y: s.success_rate, lo: ci.lo, hi: ci.hi })
+                    })
+                    .collect(),
+                alignment: rows
+                    .iter()
+                    .filter_map(|s| {
+                        let (y, ci) = (s.alignment_motions.mean?, s.alignment_motions.mean_ci95?);
+                        Some(BandPoint { x: x(s), y, lo: ci.lo, hi: ci.hi })
+                    })
+                    .collect(),
+            }
+        })
+        .collect()
 }
 
 fn sim_config(path: Option<&std::path::Path>) -> anyhow::Result<SimConfig> {
@@ -129,6 +164,19 @@ pub fn run(args: StudyArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.csv {
         super::write_atomic(path, summary_csv(&record).as_bytes())?;
         println!("wrote {}", path.display());
+    }
+    if let Some(dir) = &args.report {
+        let p = &record.params;
+        let title = format!(
+            "Held-out learning curves: {} runs, {} test trials, offsets up to {} mm (seed {})",
+            p.runs(),
+            p.test(),
+            p.task().max_offset_mm,
+            p.seed()
+        );
+        for path in render_study_curves(dir, &curves(&record), &title)? {
+            println!("wrote {}", path.display());
+        }
     }
     Ok(())
 }

@@ -42,15 +42,22 @@ pub fn wilson(successes: usize, n: usize, z: f64) -> Option<Interval> {
     if n == 0 {
         return None;
     }
-    let n = n as f64;
-    let p = successes as f64 / n;
+    wilson_rate(successes as f64 / n as f64, n as f64, z)
+}
+
+/// The Wilson interval of a rate `p` observed on an effective sample of `n` independent trials
+/// (`n` need not be an integer). `None` unless `n > 0` and `p` is in [0, 1].
+pub fn wilson_rate(p: f64, n: f64, z: f64) -> Option<Interval> {
+    if !(n > 0.0 && (0.0..=1.0).contains(&p)) {
+        return None;
+    }
     let z2 = z * z;
     let denom = 1.0 + z2 / n;
     let centre = (p + z2 / (2.0 * n)) / denom;
     let half = z * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denom;
     // At p = 0 (p = 1) the lower (upper) bound is exactly 0 (1); rounding would leave 1e-17.
-    let lo = if successes == 0 { 0.0 } else { (centre - half).max(0.0) };
-    let hi = if successes as f64 == n { 1.0 } else { (centre + half).min(1.0) };
+    let lo = if p == 0.0 { 0.0 } else { (centre - half).max(0.0) };
+    let hi = if p == 1.0 { 1.0 } else { (centre + half).min(1.0) };
     Some(Interval { lo, hi })
 }
 
@@ -147,6 +154,13 @@ mod tests {
         assert_eq!(all.hi, 1.0);
         assert!((all.lo - 0.7225).abs() < 1e-4, "{all:?}");
         assert_eq!(wilson(0, 0, Z95), None);
+    }
+
+    #[test]
+    fn wilson_rate_on_an_effective_sample_is_wilson_of_the_counts() {
+        assert_eq!(wilson_rate(0.8, 10.0, Z95), wilson(8, 10, Z95));
+        assert_eq!(wilson_rate(0.5, 0.0, Z95), None);
+        assert_eq!(wilson_rate(1.5, 10.0, Z95), None);
     }
 
     #[test]

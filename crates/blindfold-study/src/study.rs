@@ -14,7 +14,7 @@
 
 use crate::errors::StudyError;
 use crate::params::{Arm, ArmKind, StudyParams};
-use crate::stats::{Describe, Interval, Z95, wilson};
+use crate::stats::{Describe, Interval, Z95, wilson_rate};
 use blindfold_core::record::Outcome;
 use blindfold_core::{Geometry, TrialSetup, Workcell};
 use blindfold_nnc::campaign::trial_seed;
@@ -344,12 +344,17 @@ pub struct Summary {
     pub inserted: usize,
     /// `inserted / trials`.
     pub success_rate: f64,
-    /// Wilson 95% interval of the success rate, treating the trials as independent (trials of one
-    /// run share its knowledge, so read it beside `success_rate_per_run`).
+    /// Wilson 95% interval of the success rate on an effective sample of the *distinct* held-out
+    /// trials (the test-set size), not runs x test trials: every run meets the same test set, and
+    /// an arm whose knowledge does not change (the PKB alone, or any arm at checkpoint 0) gives
+    /// the same outcomes in every run, so counting each run again would narrow the interval by a
+    /// factor of sqrt(runs) for nothing. The spread between runs is in `success_rate_per_run`.
     pub success_ci95: Option<Interval>,
     /// Success rate of each run's test set, in run order.
     pub success_rate_per_run: Vec<f64>,
-    /// Alignment motions of the inserted trials.
+    /// Alignment motions of the inserted trials of every run. The bootstrap resamples these
+    /// trials one by one, so for an arm whose runs repeat the same outcomes its interval is too
+    /// narrow (a bootstrap by held-out trial, carrying every run's result of it, would not be).
     pub alignment_motions: Describe,
     /// All motions of the inserted trials.
     pub total_motions: Describe,
@@ -516,7 +521,7 @@ fn summarise(params: &StudyParams, runs: &[RunRecord]) -> Vec<Summary> {
                 trials: tests.len(),
                 inserted: outcomes.inserted,
                 success_rate: outcomes.inserted as f64 / tests.len() as f64,
-                success_ci95: wilson(outcomes.inserted, tests.len(), Z95),
+                success_ci95: wilson_rate(outcomes.inserted as f64 / tests.len() as f64, params.test() as f64, Z95),
                 success_rate_per_run: evals
                     .iter()
                     .map(|e| e.test.iter().filter(|t| t.inserted()).count() as f64 / e.test.len() as f64)

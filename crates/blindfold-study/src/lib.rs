@@ -22,6 +22,21 @@
 //!   mean motions ([`stats`]); both written here so that the JSON of a seed never changes.
 //! - **Parameters validated once**: [`StudySpec::check`] gives [`StudyParams`], the only input
 //!   [`run_study`] takes.
+//!
+//! # The record (`blindfold study --json`)
+//! [`StudyRecord`], schema [`STUDY_SCHEMA_VERSION`] (bumped when a field changes meaning or
+//! goes; new fields keep it):
+//!
+//! | key | what |
+//! | --- | --- |
+//! | `schema_version`, `tool_version`, `command_line` | what wrote it, and how |
+//! | `params` | runs, train, test, checkpoints, seed, task, `sim` (the full simulator configuration), `arms` (each with `learning` and its full controller `config`), bootstrap resamples |
+//! | `test_seed`, `test_trials`, `training_trials` | every trial run: parts, offset, orientation, seed |
+//! | `test_starts_seen_in_training` | test trials that start like a training trial (with another seed) |
+//! | `runs` | per arm and run: each training insertion's outcome, and per checkpoint the frozen knowledge's size and each test trial's outcome |
+//! | `summary` | per arm and checkpoint: success rate and Wilson interval, motions of the inserted trials (mean, median, bootstrap interval), outcomes by kind, learned pairs |
+//! | `paired` | per pair of arms and checkpoint, on the same test trials: who inserted, and the mean differences of motions with bootstrap intervals |
+//! | `timing` | wall time, insertions, threads, insertions per second (per thread): the only part that changes with the thread count |
 #![deny(missing_docs)]
 
 pub mod errors;

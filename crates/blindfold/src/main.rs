@@ -40,6 +40,8 @@ enum Command {
         blindfold insert --geometry square --offset -2.5,-2.5,0          # one insertion on the simulator\n  \
         blindfold insert --offset 1,0.5,0 --ekb ekb.json --trace t.csv   # keep what it learns, and its steps")]
     Insert(cmd::insert::InsertArgs),
+    /// Learning curves on held-out trials, with intervals, against baselines, on every core.
+    Study(cmd::study::StudyArgs),
     /// Render the figures and the HTML report of a campaign JSON.
     #[command(after_help = "Example:\n  \
         blindfold campaign --json run.json && blindfold report run.json -o out/   # then open out/index.html")]
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Ekb(c) => cmd::ekb::run(c),
         Command::Campaign(a) => cmd::campaign::run(a),
         Command::Insert(a) => cmd::insert::run(a),
+        Command::Study(a) => cmd::study::run(a),
         Command::Report(a) => cmd::report::run(a),
         Command::Emulate(a) => cmd::emulate::run(a),
     };

@@ -89,7 +89,7 @@ pub fn decision_latency(categories: usize, decisions: usize, seed: u64) -> Resul
 }
 
 /// Times `decisions` decisions of the policy `cfg` names (`policy.kind`) on knowledge of
-/// `categories` categories: scale the reading, [`Policy::decide`], then [`Policy::learn`] on the
+/// `categories` categories: scale the reading, [`crate::Policy::decide`], then [`crate::Policy::learn`] on the
 /// outcome (the selection module, and training when it says so). About one decision in ten is
 /// followed by F_after below 0.1 F_before; the commanded pose follows the actions, so the
 /// exploring policy's memory of visited poses grows as in an insertion.

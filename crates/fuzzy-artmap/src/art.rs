@@ -291,8 +291,8 @@ impl FuzzyArt {
         out.resize(2 * padded, 0.0);
         let (s, t) = out.split_at_mut(padded);
         kernel::scores(&self.cols, self.stride, &self.denom, &self.recip, a, s, t);
-        for j in 0..n {
-            s[j] /= self.denom[j];
+        for (sj, d) in s[..n].iter_mut().zip(&self.denom) {
+            *sj /= d;
         }
         out.truncate(n);
         Ok(())

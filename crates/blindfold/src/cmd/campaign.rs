@@ -129,7 +129,11 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
         }
         if args.bench {
             for (n, decisions) in [(12usize, 20_000usize), (1_000, 20_000), (100_000, 2_000)] {
-                writeln!(out, "decision latency {}", blindfold_nnc::bench::decision_latency_with(&cfg, n, decisions, args.seed)?)?;
+                writeln!(
+                    out,
+                    "decision latency {}",
+                    blindfold_nnc::bench::decision_latency_with(&cfg, n, decisions, args.seed)?
+                )?;
             }
         }
         Ok(())

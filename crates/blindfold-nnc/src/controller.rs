@@ -268,11 +268,21 @@ impl Controller {
                 run.outcome = Outcome::StepBudgetExhausted { budget: ins.step_budget };
                 break;
             }
-            if selection::is_error(&sel, now.force_n) {
+            // The two stops a lift can recover from: the error zone and a limit cycle.
+            let stop = if selection::is_error(&sel, now.force_n) {
                 // A reading after a motion is already in the trace as that step's error zone.
                 if run.trace.last().is_none_or(|s| s.zone != Zone::Error) {
                     run.trace.push(error_step(ctx.step, now.wrench, now.force_n));
                 }
+                Some(Outcome::ErrorZone { force: now.force_n, limit: sel.force_limit_n })
+            } else if ins.limit_cycle_visits > 0 {
+                let v = visits.entry(pose_key(&ctx.commanded)).or_insert(0);
+                *v += 1;
+                (*v >= ins.limit_cycle_visits).then_some(Outcome::LimitCycle { visits: *v, recoveries })
+            } else {
+                None
+            };
+            if let Some(outcome) = stop {
                 if recoveries < ins.recovery_attempts {
                     recoveries += 1;
                     match self.lift(cell, &bias, &mut run, &mut ctx, policy) {
@@ -287,31 +297,8 @@ impl Controller {
                         }
                     }
                 }
-                run.outcome = Outcome::ErrorZone { force: now.force_n, limit: sel.force_limit_n };
+                run.outcome = outcome;
                 break;
-            }
-            if ins.limit_cycle_visits > 0 {
-                let v = visits.entry(pose_key(&ctx.commanded)).or_insert(0);
-                *v += 1;
-                if *v >= ins.limit_cycle_visits {
-                    let v = *v;
-                    if recoveries < ins.recovery_attempts {
-                        recoveries += 1;
-                        match self.lift(cell, &bias, &mut run, &mut ctx, policy) {
-                            Ok(obs) => {
-                                now = obs;
-                                visits.clear();
-                                continue;
-                            }
-                            Err(outcome) => {
-                                run.outcome = outcome;
-                                break;
-                            }
-                        }
-                    }
-                    run.outcome = Outcome::LimitCycle { visits: v, recoveries };
-                    break;
-                }
             }
 
             let t0 = Instant::now();

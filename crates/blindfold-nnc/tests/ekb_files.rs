@@ -101,7 +101,10 @@ fn interrupted_save_leaves_the_previous_ekb_loadable() {
     old.save(&path).unwrap();
     let new = ekb(5);
     let err = write_atomic(&path, &new.to_bytes(), SaveFault::BeforeRename).unwrap_err();
-    assert!(err.to_string().contains("simulated crash"));
+    // The cause is the error's source (its message names the file; the CLI prints the chain once).
+    let chain: Vec<String> =
+        std::iter::successors(Some(&err as &dyn std::error::Error), |e| e.source()).map(|e| e.to_string()).collect();
+    assert!(chain.iter().any(|m| m.contains("simulated crash")), "{chain:?}");
     let back = Ekb::load(&path).unwrap();
     assert_eq!(back.knowledge.learned().len(), 1, "the old EKB, not a half-written new one");
     // The next save replaces it cleanly.

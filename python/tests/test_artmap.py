@@ -130,7 +130,10 @@ def write_csv(path, X, y=None):
 
 def cli_predictions(cli, model, csv, out):
     run_cli(cli, "artmap", "predict", "--model", model, "--input", csv, "--output", out)
-    return np.array(out.read_text().split()[1:], dtype=np.int64)
+    # Columns row,label,category,match (header first): the label column.
+    lines = out.read_text().split()
+    assert lines[0].split(",")[:2] == ["row", "label"], lines[0]
+    return np.array([line.split(",")[1] for line in lines[1:]], dtype=np.int64)
 
 
 @pytest.mark.parametrize("options", [

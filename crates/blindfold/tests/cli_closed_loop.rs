@@ -2,20 +2,11 @@
 //! happens to the EKB when a campaign is killed or the file is corrupt.
 
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-fn blindfold() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_blindfold"))
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.output().expect("the binary runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+mod common;
+use common::{blindfold, run, text};
 
 #[test]
 fn campaign_with_no_flags_runs_table1_from_any_directory() {

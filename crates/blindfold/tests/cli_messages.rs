@@ -5,17 +5,8 @@ use std::io::Read as _;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-fn blindfold() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_blindfold"))
-}
-
-fn run(cmd: &mut Command) -> Output {
-    cmd.output().expect("the binary runs")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+mod common;
+use common::{blindfold, run, text};
 
 /// Runs `cmd` with stdout into a pipe whose reader takes the first line and closes it, like
 /// `cmd | head -1`; returns the exit status, the line and stderr.

@@ -2,9 +2,16 @@
 //!
 //! A receiver thread reads every datagram as it arrives (so the kernel buffer never overflows and
 //! a sequence gap always means the network lost something), judges each record's sequence
-//! numbers, and publishes the newest valid sample. [`NetFtSensor::read_wrench`] waits for a
-//! sample that arrived after the call (configurable), so a reading taken right after a motion
-//! reflects the motion, not the pose before it. Faults latch: after a status fault, a stale
+//! numbers, and publishes the newest valid sample. [`NetFtSensor::read_wrench`] waits for
+//! samples that reached this host after the call (configurable), so a reading taken right after
+//! a motion reflects the motion, not the pose before it.
+//!
+//! "After the call" is judged by the socket, not by when the receiver thread got round to a
+//! datagram: a receiver that was descheduled finds several datagrams queued, and counting them
+//! as they are picked up would let a sample taken before the motion pass as fresh. So after each
+//! datagram the receiver asks the socket, without blocking, whether another is queued; when
+//! none is, it records a *drain* (every datagram that had reached the host is processed). A read
+//! counts only samples accepted after the first drain that follows its call. Faults latch: after a status fault, a stale
 //! sensor or a dropout, every later reading fails, and the controller stops.
 
 use crate::calibration::Calibration;
@@ -58,9 +65,10 @@ pub struct NetFtSettings {
     /// The sensor is stale (fault) when its ft_sequence has not advanced for this long, and has
     /// dropped out (timeout) when nothing arrived for this long.
     pub stale_after: Duration,
-    /// Samples that must arrive after a `read_wrench` call before it returns (0 = the latest
-    /// sample as it is). The default 2 costs two sample periods (2 ms at 1 kHz) and leaves a
-    /// margin for a receiver thread that was slow to pick up a sample already in flight.
+    /// Samples that must reach this host after a `read_wrench` call before it returns (0 = the
+    /// latest sample as it is). The default 2 costs about two sample periods (2 ms at 1 kHz):
+    /// the first may have been taken by the sensor before the call and still been on its way
+    /// (sent, not yet received); the second was taken after it.
     pub fresh_samples: u32,
     /// Time allowed for the calibration query and for the first sample.
     pub start_timeout: Duration,
@@ -153,6 +161,10 @@ pub struct NetFtStats {
 struct State {
     latest: Option<Sample>,
     accepted: u64,
+    /// Drains so far: times the receiver found the socket's queue empty (module docs).
+    drains: u64,
+    /// `accepted` at the latest drain.
+    accepted_at_drain: u64,
     ft_advanced_at: Option<Instant>,
     fault: Option<NetFtError>,
     stats: NetFtStats,
@@ -241,6 +253,8 @@ impl NetFtSensor {
             state: Mutex::new(State {
                 latest: None,
                 accepted: 0,
+                drains: 0,
+                accepted_at_drain: 0,
                 ft_advanced_at: None,
                 fault: None,
                 stats: NetFtStats::default(),
@@ -263,20 +277,39 @@ impl NetFtSensor {
     }
 
     fn send(&self, command: Command) -> Result<(), NetFtError> {
-        self.socket.send(&Request { command, sample_count: 0 }.encode())?;
-        Ok(())
+        let bytes = Request { command, sample_count: 0 }.encode();
+        // The receiver's handle shares this socket's flags and turns it non-blocking while it
+        // drains, so a full send buffer can answer WouldBlock here: wait for room as a blocking
+        // send would, within the stale time.
+        let t0 = Instant::now();
+        loop {
+            match self.socket.send(&bytes) {
+                Ok(_) => return Ok(()),
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock && t0.elapsed() < self.settings.stale_after => {
+                    std::thread::sleep(Duration::from_micros(100));
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
     }
 
-    /// Waits until `n` samples newer than now have been accepted.
+    /// Waits until `n` samples that reached this host after the call have been accepted: those
+    /// accepted after the first drain that follows the call (module docs).
     fn wait_samples(&self, n: u64, timeout: Duration) -> Result<MutexGuard<'_, State>, NetFtError> {
         let t0 = Instant::now();
         let mut st = self.shared.lock();
-        let target = st.accepted + n;
+        let drains_at_call = st.drains;
+        let mut target = None;
         loop {
             if let Some(f) = &st.fault {
                 return Err(replay(f));
             }
-            if st.accepted >= target {
+            // A drain recorded after this call saw the socket empty after the call: every
+            // datagram counted up to it reached the host before then, or at the latest then.
+            if target.is_none() && st.drains > drains_at_call {
+                target = Some(st.accepted_at_drain + n);
+            }
+            if target.is_some_and(|t| st.accepted >= t) {
                 return Ok(st);
             }
             let left = timeout.saturating_sub(t0.elapsed());
@@ -372,41 +405,85 @@ impl ForceSensor for NetFtSensor {
 }
 
 /// The receiver loop: no allocation per datagram.
+///
+/// It alternates two modes on the socket. Blocking (with the read timeout) while it waits for a
+/// datagram; then non-blocking, under the state lock, to take whatever else is queued, until
+/// the socket reports nothing queued: a drain, recorded in the same lock hold, so no reader can
+/// start between the empty queue and its record (module docs).
 fn receive(socket: UdpSocket, shared: Arc<Shared>) {
     // One record more than the limit, so an oversized datagram is seen as such.
     let mut buf = [0u8; RECORD_LEN * (MAX_RECORDS_PER_DATAGRAM + 1)];
+    let fail = |e: std::io::Error| {
+        let mut st = shared.lock();
+        st.fault.get_or_insert(NetFtError::Io(e));
+        shared.cv.notify_all();
+    };
     loop {
         if shared.lock().stop {
             return;
         }
+        // Blocking: wait for the next datagram.
         let n = match socket.recv(&mut buf) {
             Ok(n) => n,
-            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => continue,
+            // Nothing for a whole tick: the queue is empty, which is a drain too.
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
+                let mut st = shared.lock();
+                drained(&mut st);
+                drop(st);
+                shared.cv.notify_all();
+                continue;
+            }
             // ICMP port unreachable from a sensor that is not there yet: keep listening.
             Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => {
                 std::thread::sleep(Duration::from_millis(5));
                 continue;
             }
-            Err(e) => {
-                let mut st = shared.lock();
-                st.fault.get_or_insert(NetFtError::Io(e));
-                shared.cv.notify_all();
-                return;
-            }
+            Err(e) => return fail(e),
         };
-        let at = Instant::now();
         let mut st = shared.lock();
-        st.stats.datagrams += 1;
-        match records(&buf[..n]) {
-            Err(_) => st.stats.malformed += 1,
-            Ok(recs) => {
-                for record in recs {
-                    accept(&mut st, record, at);
+        datagram(&mut st, &buf[..n]);
+        // Non-blocking: take the rest of the queue, then record the drain.
+        if let Err(e) = socket.set_nonblocking(true) {
+            drop(st);
+            return fail(e);
+        }
+        loop {
+            match socket.recv(&mut buf) {
+                Ok(n) => datagram(&mut st, &buf[..n]),
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                    drained(&mut st);
+                    break;
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::ConnectionRefused => break,
+                Err(e) => {
+                    drop(st);
+                    return fail(e);
                 }
             }
         }
         drop(st);
         shared.cv.notify_all();
+        if let Err(e) = socket.set_nonblocking(false) {
+            return fail(e);
+        }
+    }
+}
+
+fn drained(st: &mut State) {
+    st.drains += 1;
+    st.accepted_at_drain = st.accepted;
+}
+
+fn datagram(st: &mut State, bytes: &[u8]) {
+    let at = Instant::now();
+    st.stats.datagrams += 1;
+    match records(bytes) {
+        Err(_) => st.stats.malformed += 1,
+        Ok(recs) => {
+            for record in recs {
+                accept(st, record, at);
+            }
+        }
     }
 }
 

@@ -6,7 +6,8 @@
 //! every motion is one RSI cycle, so the simulator receives the same increments (to the wire's
 //! 1e-4 mm resolution) in the same order; the sensor is noise-free (with noise, the emulated
 //! Net F/T reads the simulator at 1 kHz and so draws its noise differently from a controller
-//! reading once per step); and `read_wrench` waits for samples taken after the motion completed.
+//! reading once per step); and `read_wrench` counts only samples that reached the host after the
+//! motion completed. A reply that misses its RSI cycle splits a motion; see the first test.
 //! When a motion is split over cycles (the RSI default, 0.1 mm per cycle), the simulator
 //! follows a different quasi-static path through stick and slip, so only the outcome is compared.
 
@@ -104,29 +105,38 @@ fn motions(run: &InsertionRun) -> Vec<PrimitiveMotion> {
     run.trace.iter().filter_map(|t| t.motion).collect()
 }
 
+/// The tests of this file run one at a time: each runs two emulators and two clients in real
+/// time, and on a 2-core machine two of them at once make RSI replies miss their cycle.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// The network run inserts; and when every motion was executed in one RSI cycle, as in the
+/// in-process run, it makes the same motions and every reading equals the in-process one.
+///
+/// One cycle per motion is the premise of exact agreement: a reply that misses its cycle on a
+/// loaded machine (the robot executes nothing, or the last correction again, and the streamer
+/// re-sends the difference) splits a motion, and the simulator then follows another quasi-static
+/// path through stick and slip, so the readings, and from them the decisions, may differ. The
+/// readings themselves are always taken after the motion: the Net F/T client counts a sample
+/// only once its socket has been drained after the call.
 #[test]
 fn insertion_over_loopback_succeeds_and_agrees_with_the_in_process_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
     let a = in_process();
     assert!(a.success(), "in-process run failed: {:?}", a.outcome);
     let (b, report) = over_loopback(0.5, 0.5);
     assert!(b.success(), "network run failed: {:?}", b.outcome);
+    assert!(report.moving_cycles >= b.total_motions as u64);
+    if report.moving_cycles != b.total_motions as u64 {
+        eprintln!(
+            "{} moving cycles for {} motions ({} late replies): a motion was split, runs not compared",
+            report.moving_cycles, b.total_motions, report.late
+        );
+        return;
+    }
     assert_eq!(motions(&a), motions(&b), "same motions in the same order");
     assert_eq!((a.alignment_motions, a.total_motions), (b.alignment_motions, b.total_motions));
     assert_eq!(a.learned.len(), b.learned.len());
-    assert!(report.moving_cycles >= b.total_motions as u64);
-}
-
-/// Every reading over the wire equals the in-process one. Known to fail about one run in four on a 2-core
-/// machine: the Net F/T client counts a sample as fresh when its receiver thread handles it, not when the
-/// sample was taken, so after a motion the controller can read a sample of the state before it (the motions
-/// still agree: the test above). Run it with `cargo test -- --ignored` until the client waits for a sample
-/// provably taken after the motion.
-#[test]
-#[ignore = "known race: Net F/T freshness is counted at receipt, not at sampling"]
-fn every_reading_over_loopback_equals_the_in_process_one() {
-    let a = in_process();
-    let (b, _) = over_loopback(0.5, 0.5);
-    assert_eq!(motions(&a), motions(&b), "same motions in the same order");
+    assert_eq!(a.trace.len(), b.trace.len());
     for (x, y) in a.trace.iter().zip(&b.trace) {
         let (wa, wb) = (x.wrench_before.components(), y.wrench_before.components());
         for i in 0..6 {
@@ -138,6 +148,7 @@ fn every_reading_over_loopback_equals_the_in_process_one() {
 
 #[test]
 fn insertion_with_motions_split_over_cycles_also_succeeds() {
+    let _serial = SERIAL.lock().unwrap_or_else(|p| p.into_inner());
     // RSI's usual 0.1 mm and 0.1 degree per cycle: each 0.5 mm step takes five cycles.
     let (b, report) = over_loopback(0.1, 0.1);
     assert!(b.success(), "network run failed: {:?}", b.outcome);

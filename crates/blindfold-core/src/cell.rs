@@ -64,22 +64,165 @@ pub enum CellError {
         /// How long, ms.
         waited_ms: u64,
     },
-    /// A device reported a fault (robot stopped, sensor status bits, ...).
-    #[error("device fault: {0}")]
-    Fault(String),
+    /// A force or moment component reached its hard safety limit (below the sensor's range).
+    #[error("force limit: |{component}| = {value:.3} reached the hard limit {limit:.3} (N or N m)")]
+    ComponentLimitExceeded {
+        /// Component name (`fx` ... `mz`).
+        component: &'static str,
+        /// The value read (N or N m).
+        value: f64,
+        /// The limit (N or N m).
+        limit: f64,
+    },
+    /// The sensor stopped producing new samples (its sample counter no longer advances, or no
+    /// datagram arrives): nothing senses the contact any more.
+    #[error("sensor stale: no new sample for {stale_ms} ms ({what})")]
+    SensorStale {
+        /// What was seen (e.g. `ft_sequence stuck at 1234`, `no datagram`).
+        what: String,
+        /// How long, ms.
+        stale_ms: u64,
+    },
+    /// The sensor reported a fault of its own (status word, calibration, ...).
+    #[error("sensor fault: {0}")]
+    SensorFault(String),
+    /// The link to the robot is lost: no datagram within the watchdog time.
+    #[error("robot link lost: silent for {silent_ms} ms (watchdog {watchdog_ms} ms)")]
+    RobotLinkLost {
+        /// How long the robot has been silent, ms.
+        silent_ms: u64,
+        /// The watchdog time, ms.
+        watchdog_ms: u64,
+    },
+    /// The robot reported, or is in, a fault (stopped, a correction it rejected, ...).
+    #[error("robot fault: {0}")]
+    RobotFault(String),
     /// A protocol violation on a link to a device.
     #[error("protocol error: {0}")]
     Protocol(String),
     /// The trial setup cannot be realised by this cell.
     #[error("unsupported trial setup: {0}")]
     Unsupported(String),
+    /// The cell is halted: an earlier fault or limit stop latched it and it refuses motion until
+    /// it is re-armed ([`crate::safety::FaultLatch`]).
+    #[error("halted after {kind}: {cause}; re-arm the cell to move again")]
+    Halted {
+        /// What stopped it.
+        kind: FaultKind,
+        /// The message of the error that stopped it.
+        cause: String,
+    },
     /// I/O error on a link to a device.
     ///
     /// The message includes the I/O error's, so the I/O error is not also the
-    /// [`source`](std::error::Error::source) (an error chain printed it twice when it was both). Cell errors are
-    /// kept as text (`Outcome::CellFault`, a latched fault): their message has to be complete on its own.
+    /// [`source`](std::error::Error::source) (an error chain printed it twice when it was both).
     #[error("I/O error: {0}")]
     Io(std::io::Error),
+}
+
+impl CellError {
+    /// What kind of failure this is, as records and reports classify it.
+    pub fn kind(&self) -> FaultKind {
+        match self {
+            CellError::InvalidReading { .. } => FaultKind::InvalidReading,
+            CellError::Saturated { .. } => FaultKind::SensorSaturated,
+            CellError::ForceLimitExceeded { .. } | CellError::ComponentLimitExceeded { .. } => FaultKind::ForceLimit,
+            CellError::WorkspaceLimitExceeded { .. } => FaultKind::WorkspaceLimit,
+            CellError::InvalidMotion { .. } => FaultKind::MotionLimit,
+            CellError::Timeout { .. } => FaultKind::Timeout,
+            CellError::SensorStale { .. } => FaultKind::SensorStale,
+            CellError::SensorFault(_) => FaultKind::SensorFault,
+            CellError::RobotLinkLost { .. } => FaultKind::RobotLinkLost,
+            CellError::RobotFault(_) => FaultKind::RobotFault,
+            CellError::Protocol(_) => FaultKind::Protocol,
+            CellError::Unsupported(_) => FaultKind::Unsupported,
+            CellError::Halted { kind, .. } => *kind,
+            CellError::Io(_) => FaultKind::Io,
+        }
+    }
+}
+
+/// What kind of cell failure ended an insertion: the classification records and reports carry,
+/// so a safety stop is told apart from a lost link or a stale sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum FaultKind {
+    /// A hard force or moment limit ([`crate::safety::ForceLimit`]).
+    ForceLimit,
+    /// A motion would leave the workspace box ([`crate::safety::MotionLimit`]).
+    WorkspaceLimit,
+    /// A single increment too large or not finite ([`crate::safety::MotionLimit`]).
+    MotionLimit,
+    /// A sensor component reached its measuring range.
+    SensorSaturated,
+    /// A NaN or infinite sensor component.
+    InvalidReading,
+    /// The sensor stopped producing new samples.
+    SensorStale,
+    /// The sensor reported a fault.
+    SensorFault,
+    /// The robot stopped answering.
+    RobotLinkLost,
+    /// The robot reported a fault.
+    RobotFault,
+    /// A protocol violation.
+    Protocol,
+    /// A device did not answer in time.
+    Timeout,
+    /// An I/O error on a link.
+    Io,
+    /// A setup this cell cannot realise.
+    Unsupported,
+    /// A record written before failures were classified (its message says what happened).
+    Unclassified,
+}
+
+impl FaultKind {
+    /// Every kind, in report order.
+    pub const ALL: [FaultKind; 14] = [
+        FaultKind::ForceLimit,
+        FaultKind::WorkspaceLimit,
+        FaultKind::MotionLimit,
+        FaultKind::SensorSaturated,
+        FaultKind::InvalidReading,
+        FaultKind::SensorStale,
+        FaultKind::SensorFault,
+        FaultKind::RobotLinkLost,
+        FaultKind::RobotFault,
+        FaultKind::Protocol,
+        FaultKind::Timeout,
+        FaultKind::Io,
+        FaultKind::Unsupported,
+        FaultKind::Unclassified,
+    ];
+
+    /// The name records use (`force-limit`, `sensor-stale`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::ForceLimit => "force-limit",
+            FaultKind::WorkspaceLimit => "workspace-limit",
+            FaultKind::MotionLimit => "motion-limit",
+            FaultKind::SensorSaturated => "sensor-saturated",
+            FaultKind::InvalidReading => "invalid-reading",
+            FaultKind::SensorStale => "sensor-stale",
+            FaultKind::SensorFault => "sensor-fault",
+            FaultKind::RobotLinkLost => "robot-link-lost",
+            FaultKind::RobotFault => "robot-fault",
+            FaultKind::Protocol => "protocol-error",
+            FaultKind::Timeout => "timeout",
+            FaultKind::Io => "io-error",
+            FaultKind::Unsupported => "unsupported",
+            FaultKind::Unclassified => "unclassified",
+        }
+    }
+}
+
+/// In words: `force limit`, `sensor stale`.
+impl std::fmt::Display for FaultKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name().replace('-', " "))
+    }
 }
 
 impl From<std::io::Error> for CellError {

@@ -49,9 +49,11 @@ pub mod motion;
 pub mod paper;
 pub mod record;
 pub mod safety;
+pub mod sensor;
 pub mod wrench;
 
-pub use cell::{CellError, ContactState, ForceSensor, GroundTruth, Robot, SplitCell, TrialSetup, Workcell};
+pub use cell::{CellError, ContactState, FaultKind, ForceSensor, GroundTruth, Robot, SplitCell, TrialSetup, Workcell};
 pub use geometry::Geometry;
 pub use motion::{Axis, InvalidStepSizes, PoseIncrement, PrimitiveMotion, Sign, StepSizes};
+pub use sensor::SensorSpec;
 pub use wrench::Wrench;

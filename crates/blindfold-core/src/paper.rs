@@ -121,7 +121,7 @@ pub const RHO_B: f64 = 0.9;
 /// The learning criterion of eq. (1): learn when F_after < LEARNING_RATIO * F_before.
 pub const LEARNING_RATIO: f64 = 0.1;
 /// Sensor range used for scaling to [0, 1]: ±15 lbf (section 5.1), in newtons.
-pub const SENSOR_RANGE_N: f64 = 15.0 * 4.448_221_615_260_5;
+pub const SENSOR_RANGE_N: f64 = crate::sensor::SensorSpec::PAPER.force_range_n;
 
 #[cfg(test)]
 mod tests {

@@ -1,7 +1,7 @@
 //! What a run leaves behind: per-step traces, per-insertion records and whole campaigns. The
 //! controller writes these, the reports read them; the JSON keys are part of the user interface.
 
-use crate::cell::GroundTruth;
+use crate::cell::{CellError, FaultKind, GroundTruth};
 use crate::geometry::Geometry;
 use crate::motion::PrimitiveMotion;
 use crate::wrench::Wrench;
@@ -141,8 +141,9 @@ pub enum Outcome {
         /// The budget.
         budget: usize,
     },
-    /// The cell reported an error (sensor fault, saturation, link loss, safety limit).
-    CellFault(String),
+    /// The cell reported an error (safety limit, saturation, stale sensor, link loss, ...): what
+    /// kind, and its message.
+    CellFault(CellFault),
     /// The arm kept coming back to the same commanded pose (a limit cycle such as X+/X- or
     /// Z+/Z-) and the recoveries allowed did not break it: stopped early rather than running out
     /// the step budget.
@@ -159,6 +160,50 @@ pub enum Outcome {
         /// The search radius covered, m.
         radius_m: f64,
     },
+}
+
+/// A cell failure as a record keeps it: its kind, for counting and reports, and the message.
+///
+/// Records written before failures were classified hold only the message; they read back with
+/// the kind [`FaultKind::Unclassified`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(from = "CellFaultForm")]
+pub struct CellFault {
+    /// What kind of failure.
+    pub kind: FaultKind,
+    /// What happened, in words (where: `move Z-: ...`, `tare: ...`).
+    pub message: String,
+}
+
+impl CellFault {
+    /// The fault `e` as it happened during `during` (`move Z-`, `tare`; empty for a reading).
+    pub fn new(during: &str, e: &CellError) -> Self {
+        let message = if during.is_empty() { e.to_string() } else { format!("{during}: {e}") };
+        CellFault { kind: e.kind(), message }
+    }
+}
+
+impl std::fmt::Display for CellFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} ({})", self.message, self.kind)
+    }
+}
+
+/// The forms a record's cell fault takes: today's, or a bare message.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum CellFaultForm {
+    Typed { kind: FaultKind, message: String },
+    Message(String),
+}
+
+impl From<CellFaultForm> for CellFault {
+    fn from(f: CellFaultForm) -> Self {
+        match f {
+            CellFaultForm::Typed { kind, message } => CellFault { kind, message },
+            CellFaultForm::Message(message) => CellFault { kind: FaultKind::Unclassified, message },
+        }
+    }
 }
 
 /// In words, for people: `step budget of 300 motions exhausted`, not the `Debug` form
@@ -335,7 +380,10 @@ mod tests {
                 "stopped in the error zone (F = 12.35 N >= limit 10.00 N)",
             ),
             (Outcome::StepBudgetExhausted { budget: 300 }, "step budget of 300 motions exhausted"),
-            (Outcome::CellFault("sensor saturated".into()), "cell fault: sensor saturated"),
+            (
+                Outcome::CellFault(CellFault { kind: FaultKind::SensorStale, message: "no sample".into() }),
+                "cell fault: no sample (sensor stale)",
+            ),
             (
                 Outcome::LimitCycle { visits: 4, recoveries: 2 },
                 "stuck in a limit cycle (the same pose 4 times, 2 recoveries tried)",
@@ -346,5 +394,18 @@ mod tests {
             assert_eq!(o.to_string(), want);
             assert!(!o.to_string().contains('{'), "{o}");
         }
+    }
+
+    #[test]
+    fn a_cell_fault_keeps_its_kind_and_reads_old_records() {
+        let e = CellError::RobotLinkLost { silent_ms: 120, watchdog_ms: 100 };
+        let o = Outcome::CellFault(CellFault::new("move Z-", &e));
+        let json = serde_json::to_string(&o).unwrap();
+        assert!(json.contains("\"robot-link-lost\""), "{json}");
+        assert_eq!(serde_json::from_str::<Outcome>(&json).unwrap(), o);
+        // A record of an earlier version: the message only.
+        let old: Outcome = serde_json::from_str(r#"{"kind":"cell-fault","detail":"sensor saturated"}"#).unwrap();
+        let Outcome::CellFault(f) = old else { panic!("{old:?}") };
+        assert_eq!((f.kind, f.message.as_str()), (FaultKind::Unclassified, "sensor saturated"));
     }
 }

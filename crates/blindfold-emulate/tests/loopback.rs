@@ -165,7 +165,7 @@ fn a_correction_beyond_the_robots_limits_stops_it_and_then_the_controller() {
     )
     .unwrap();
     let err = robot.move_relative(&PoseIncrement { dz_m: -0.1e-3, ..PoseIncrement::ZERO }).unwrap_err();
-    assert!(matches!(err, CellError::Fault(_)), "{err}");
+    assert!(matches!(err, CellError::RobotLinkLost { .. }), "{err}");
     assert!(matches!(robot.fault(), Some(Fault::RobotSilent { .. })));
     let r = e.wait();
     assert!(matches!(r.stop, StopReason::CorrectionLimit { component: "Z", .. }), "{:?}", r.stop);
@@ -237,7 +237,7 @@ fn injected_status_fault_and_frozen_sensor_stop_the_controller() {
             Err(e) => break e,
         }
     };
-    assert!(matches!(e, CellError::Fault(_)), "{e}");
+    assert!(matches!(e, CellError::SensorFault(_)), "{e}");
 
     let mut ft2 = {
         emu.inject(Injection::None);
@@ -248,7 +248,7 @@ fn injected_status_fault_and_frozen_sensor_stop_the_controller() {
     emu.inject(Injection::FreezeFtSequence);
     std::thread::sleep(Duration::from_millis(250));
     let e = ft2.read_wrench().unwrap_err();
-    assert!(matches!(e, CellError::Fault(ref m) if m.contains("stale")), "{e}");
+    assert!(matches!(e, CellError::SensorStale { .. }), "{e}");
 }
 
 /// A minimal force-guided loop, generic over the traits like the real controller: step down
@@ -277,7 +277,7 @@ fn sensor_dropout_ends_in_a_safe_stop_with_no_motion_after_it() {
     assert_eq!(cell.lock().unwrap().moves.len(), 5);
     semu.inject(Injection::Dropout);
     let err = descend(&mut c, 1000).unwrap_err();
-    assert!(matches!(err, CellError::Timeout { .. }), "{err}");
+    assert!(matches!(err, CellError::SensorStale { .. }), "{err}");
     let moved_at_error = cell.lock().unwrap().moves.len();
     // The sensor fault is latched: a retry fails at once, before any motion.
     semu.inject(Injection::None);

@@ -40,7 +40,7 @@ pub enum TorqueUnit {
 /// Standard gravity, m/s^2 (defines kgf and gf).
 const G0: f64 = 9.806_65;
 /// One pound-force in newtons (exact by definition of the avoirdupois pound and g0).
-const LBF: f64 = 4.448_221_615_260_5;
+const LBF: f64 = blindfold_core::sensor::LBF_N;
 
 impl ForceUnit {
     /// From the calibration code.

@@ -393,11 +393,12 @@ impl Drop for NetFtSensor {
 impl ForceSensor for NetFtSensor {
     fn read_wrench(&mut self) -> Result<Wrench, CellError> {
         let w = self.read()?;
-        if let Some(range) = self.settings.range {
-            let c = w.components();
-            if let Some(i) = (0..6).find(|&i| c[i].abs() >= range[i]) {
-                let component = blindfold_core::wrench::COMPONENT_NAMES[i];
-                return Err(CellError::Saturated { component, value: c[i], range: range[i] });
+        match self.settings.range {
+            Some(range) => blindfold_core::sensor::check_ranges(&w, &range)?,
+            None => {
+                if let Some((component, value)) = w.first_non_finite() {
+                    return Err(CellError::InvalidReading { component, value });
+                }
             }
         }
         Ok(w)

@@ -56,12 +56,15 @@ impl From<NetFtError> for CellError {
     fn from(e: NetFtError) -> Self {
         match e {
             NetFtError::Io(io) => CellError::Io(io),
-            NetFtError::NoData { waited_ms } => CellError::Timeout { what: "Net F/T sample".into(), waited_ms },
+            NetFtError::NoData { waited_ms } => {
+                CellError::SensorStale { what: "no Net F/T datagram".into(), stale_ms: waited_ms }
+            }
+            NetFtError::Stale { ft_sequence, stale_ms } => {
+                CellError::SensorStale { what: format!("ft_sequence stuck at {ft_sequence}"), stale_ms }
+            }
             NetFtError::Frame(f) => CellError::Protocol(f.to_string()),
             NetFtError::Config { .. } | NetFtError::Calibration(_) => CellError::Unsupported(e.to_string()),
-            e @ (NetFtError::Status { .. } | NetFtError::Stale { .. } | NetFtError::Shutdown) => {
-                CellError::Fault(e.to_string())
-            }
+            e @ (NetFtError::Status { .. } | NetFtError::Shutdown) => CellError::SensorFault(e.to_string()),
         }
     }
 }

@@ -130,7 +130,7 @@ fn status_fault_stops_the_controller_and_latches() {
     let mut ft = NetFtSensor::connect(settings(addr)).unwrap();
     wait_for(|| ft.stats().status_faults == 1);
     let e = ft.read_wrench().unwrap_err();
-    assert!(matches!(e, CellError::Fault(ref m) if m.contains("0x80000001")), "{e}");
+    assert!(matches!(e, CellError::SensorFault(ref m) if m.contains("0x80000001")), "{e}");
     std::thread::sleep(Duration::from_millis(20));
     assert!(ft.read_wrench().is_err(), "the fault latches although healthy records follow");
     drop(ft);
@@ -148,7 +148,7 @@ fn frozen_ft_sequence_is_a_stale_sensor_fault() {
     let mut ft = NetFtSensor::connect(s).unwrap();
     std::thread::sleep(Duration::from_millis(100));
     let e = ft.read_wrench().unwrap_err();
-    assert!(matches!(e, CellError::Fault(ref m) if m.contains("stale")), "{e}");
+    assert!(matches!(e, CellError::SensorStale { ref what, .. } if what.contains("ft_sequence")), "{e}");
     drop(ft);
     sensor.join().unwrap();
 }
@@ -161,7 +161,7 @@ fn dropout_times_out_and_latches() {
     let mut ft = NetFtSensor::connect(s).unwrap();
     wait_for(|| ft.stats().records == 5);
     let e = ft.read_wrench().unwrap_err();
-    assert!(matches!(e, CellError::Timeout { .. }), "{e}");
+    assert!(matches!(e, CellError::SensorStale { .. }), "{e}");
     assert!(matches!(ft.fault(), Some(NetFtError::NoData { .. })));
     drop(ft);
     sensor.join().unwrap();

@@ -5,13 +5,14 @@
 //! (the paper's values where the paper gives one). [`NncConfig::default`] is that file.
 
 use blindfold_core::paper;
-use blindfold_core::{InvalidStepSizes, StepSizes};
+use blindfold_core::safety::{MotionBounds, SafetyLimits};
+use blindfold_core::{InvalidStepSizes, SensorSpec, StepSizes};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// ±50 lbf in in N m: the torque range of the ±15 lbf / ±50 lbf in six-axis sensor class the
 /// paper's ±15 lbf range belongs to (ATI Gamma US-15-50), and the simulator's torque range.
-pub const DEFAULT_TORQUE_RANGE_NM: f64 = 50.0 * 4.448_221_615_260_5 * 0.0254;
+pub const DEFAULT_TORQUE_RANGE_NM: f64 = SensorSpec::PAPER.torque_range_nm;
 
 /// A rejected configuration.
 #[derive(Debug, thiserror::Error)]
@@ -206,6 +207,27 @@ pub struct RawTeach {
     pub beside_hole_mm: Option<f64>,
 }
 
+/// Raw `[safety]` table: the hard limits every cell is opened with (millimetres and degrees here;
+/// [`SafetyLimits`] in SI).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSafety {
+    /// Hard limit on the force magnitude, N.
+    pub max_force_n: Option<f64>,
+    /// Hard limit on each force component, N (below the force range).
+    pub max_force_component_n: Option<f64>,
+    /// Hard limit on each moment component, N m (below the torque range).
+    pub max_moment_component_nm: Option<f64>,
+    /// Half-widths of the workspace box around the approach pose along x, y, z, mm.
+    pub workspace_mm: Option<[f64; 3]>,
+    /// Largest rotation from the approach pose about x, y, z, degrees.
+    pub workspace_deg: Option<[f64; 3]>,
+    /// Largest translation of one commanded increment, mm.
+    pub max_step_mm: Option<f64>,
+    /// Largest rotation of one commanded increment, degrees.
+    pub max_step_deg: Option<f64>,
+}
+
 /// The configuration file as written: every key optional, unknown keys rejected.
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -231,6 +253,9 @@ pub struct RawConfig {
     /// `[policy]`.
     #[serde(default)]
     pub policy: RawPolicy,
+    /// `[safety]`.
+    #[serde(default)]
+    pub safety: RawSafety,
 }
 
 /// Validated sensor scaling.
@@ -408,6 +433,7 @@ pub struct NncConfig {
     insertion: InsertionConfig,
     teach: TeachConfig,
     policy: PolicyConfig,
+    safety: SafetyLimits,
 }
 
 impl Default for NncConfig {
@@ -426,6 +452,78 @@ fn check(key: &'static str, value: f64, ok: bool, reason: &'static str) -> Resul
 
 fn check_count(key: &'static str, value: usize, reason: &'static str) -> Result<usize, ConfigError> {
     if value > 0 { Ok(value) } else { Err(ConfigError::Invalid { key, value: value.to_string(), reason }) }
+}
+
+/// `[safety]` validated: defaults from the sensor ([`SafetyLimits::defaults_for`]), every limit
+/// below the sensor's range, and room for what the controller itself commands (its primitive
+/// steps, and the descent of the end condition inside the box).
+fn safety_limits(
+    r: &RawSafety,
+    sensor: &SensorConfig,
+    steps: &StepSizes,
+    ins: &InsertionConfig,
+) -> Result<SafetyLimits, ConfigError> {
+    let spec = SensorSpec { force_range_n: sensor.force_range_n, torque_range_nm: sensor.torque_range_nm };
+    let d = SafetyLimits::defaults_for(&spec);
+    let m = &d.motion;
+    let limits = SafetyLimits {
+        max_force_n: r.max_force_n.unwrap_or(d.max_force_n),
+        max_force_component_n: r.max_force_component_n.unwrap_or(d.max_force_component_n),
+        max_moment_component_nm: r.max_moment_component_nm.unwrap_or(d.max_moment_component_nm),
+        motion: MotionBounds {
+            max_step_m: r.max_step_mm.map_or(m.max_step_m, |v| v * 1e-3),
+            max_step_rad: r.max_step_deg.map_or(m.max_step_rad, f64::to_radians),
+            max_travel_m: r.workspace_mm.map_or(m.max_travel_m, |v| v.map(|x| x * 1e-3)),
+            max_travel_rad: r.workspace_deg.map_or(m.max_travel_rad, |v| v.map(f64::to_radians)),
+        },
+    };
+    let invalid = |key, value: f64, reason| ConfigError::Invalid { key, value: value.to_string(), reason };
+    let m = &limits.motion;
+    check("safety.max_force_n", limits.max_force_n, limits.max_force_n > 0.0, "must be > 0")?;
+    let (f, t) = (limits.max_force_component_n, limits.max_moment_component_nm);
+    check(
+        "safety.max_force_component_n",
+        f,
+        f > 0.0 && f < spec.force_range_n,
+        "must be > 0 and below sensor.force_range_n",
+    )?;
+    check(
+        "safety.max_moment_component_nm",
+        t,
+        t > 0.0 && t < spec.torque_range_nm,
+        "must be > 0 and below sensor.torque_range_nm",
+    )?;
+    for v in m.max_travel_m {
+        check("safety.workspace_mm", v * 1e3, v > 0.0, "every half-width must be > 0")?;
+    }
+    for v in m.max_travel_rad {
+        check("safety.workspace_deg", v.to_degrees(), v > 0.0, "every bound must be > 0")?;
+    }
+    if limits.motion.max_step_m.is_nan() || limits.motion.max_step_m < steps.linear_m() {
+        return Err(invalid(
+            "safety.max_step_mm",
+            limits.motion.max_step_m * 1e3,
+            "must be at least motion.linear_step_mm",
+        ));
+    }
+    if limits.motion.max_step_rad.is_nan() || limits.motion.max_step_rad < steps.angular_rad() {
+        return Err(invalid(
+            "safety.max_step_deg",
+            limits.motion.max_step_rad.to_degrees(),
+            "must be at least motion.angular_step_deg",
+        ));
+    }
+    let descent_m = ins.end_condition_z_steps as f64 * steps.linear_m();
+    if limits.motion.max_travel_m[2] <= descent_m {
+        return Err(invalid(
+            "safety.workspace_mm",
+            limits.motion.max_travel_m[2] * 1e3,
+            "its z must exceed the descent of the end condition (insertion.end_condition_z_steps x motion.linear_step_mm)",
+        ));
+    }
+    // Everything `validate` checks has been checked above with the key's name.
+    limits.validate(&spec).map_err(|_| invalid("safety", f64::NAN, "invalid safety limits"))?;
+    Ok(limits)
 }
 
 impl NncConfig {
@@ -638,7 +736,18 @@ impl NncConfig {
             )?,
             beside_hole_m: beside * 1e-3,
         };
-        Ok(NncConfig { sensor, network, selection, steps, insertion, teach, policy })
+        let safety = safety_limits(&raw.safety, &sensor, &steps, &insertion)?;
+        Ok(NncConfig { sensor, network, selection, steps, insertion, teach, policy, safety })
+    }
+
+    /// The hard safety limits every cell is opened with (`[safety]`).
+    pub fn safety(&self) -> &SafetyLimits {
+        &self.safety
+    }
+
+    /// The sensor this configuration scales by, for checking against the cell's.
+    pub fn sensor_spec(&self) -> SensorSpec {
+        SensorSpec { force_range_n: self.sensor.force_range_n, torque_range_nm: self.sensor.torque_range_nm }
     }
 
     /// Sensor scaling.
@@ -742,6 +851,19 @@ impl NncConfig {
                 recall_sign_check: Some(p.recall_sign_check),
                 learn: Some(p.learn),
             },
+            safety: {
+                let l = &self.safety;
+                let m = &l.motion;
+                RawSafety {
+                    max_force_n: Some(l.max_force_n),
+                    max_force_component_n: Some(l.max_force_component_n),
+                    max_moment_component_nm: Some(l.max_moment_component_nm),
+                    workspace_mm: Some(m.max_travel_m.map(|v| v * 1e3)),
+                    workspace_deg: Some(m.max_travel_rad.map(f64::to_degrees)),
+                    max_step_mm: Some(m.max_step_m * 1e3),
+                    max_step_deg: Some(m.max_step_rad.to_degrees()),
+                }
+            },
         }
     }
 
@@ -819,6 +941,8 @@ mod tests {
             assert_eq!(back.network, c.network);
             assert_eq!(back.policy, c.policy);
             assert_eq!(back.insertion, c.insertion);
+            assert!((back.safety.max_force_component_n - c.safety.max_force_component_n).abs() < 1e-12);
+            assert!((back.safety.motion.max_travel_m[2] - c.safety.motion.max_travel_m[2]).abs() < 1e-15);
             assert!((back.selection.force_limit_n - c.selection.force_limit_n).abs() < 1e-12);
             assert!((back.steps.linear_m() - c.steps.linear_m()).abs() < 1e-15);
             assert!((back.steps.angular_rad() - c.steps.angular_rad()).abs() < 1e-15);
@@ -874,6 +998,22 @@ mod tests {
     fn rejects_force_limit_beyond_the_range() {
         assert_eq!(invalid("[selection]\nforce_limit_fraction = 1.2\n"), "selection.force_limit_fraction");
     }
+    #[test]
+    fn rejects_safety_limits_the_sensor_or_the_controller_cannot_live_with() {
+        // At the range: it could never trip before saturation.
+        assert_eq!(invalid("[safety]\nmax_force_component_n = 66.7233242289075\n"), "safety.max_force_component_n");
+        assert_eq!(invalid("[safety]\nmax_moment_component_nm = -1.0\n"), "safety.max_moment_component_nm");
+        // Below the primitive step: every motion would be refused.
+        assert_eq!(invalid("[safety]\nmax_step_mm = 0.4\n"), "safety.max_step_mm");
+        assert_eq!(invalid("[safety]\nmax_step_deg = nan\n"), "safety.max_step_deg");
+        // The box must hold the descent of the end condition (50 x 0.5 mm).
+        assert_eq!(invalid("[safety]\nworkspace_mm = [10.0, 10.0, 20.0]\n"), "safety.workspace_mm");
+        assert_eq!(invalid("[safety]\nworkspace_deg = [15.0, 0.0, 15.0]\n"), "safety.workspace_deg");
+        // The defaults follow the sensor: a smaller sensor gets limits below its own range.
+        let c = NncConfig::from_toml_str("[sensor]\nforce_range_n = 30.0\n").unwrap();
+        assert!((c.safety().max_force_component_n - 28.5).abs() < 1e-12);
+    }
+
     #[test]
     fn rejects_free_space_threshold_above_the_limit() {
         assert_eq!(invalid("[selection]\nfree_space_threshold_n = 100.0\n"), "selection.free_space_threshold_n");

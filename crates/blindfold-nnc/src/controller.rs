@@ -43,8 +43,10 @@ use crate::knowledge::{Knowledge, KnowledgeError};
 use crate::pattern::{PatternError, Scaling};
 use crate::policy::{self, Observation, Policy, PolicyError, StepContext, Transition};
 use crate::selection;
-use blindfold_core::record::{CommandedPose, InsertionRecord, Outcome, PatternRecord, TraceStep, Zone};
-use blindfold_core::{CellError, ForceSensor, Geometry, GroundTruth, PoseIncrement, PrimitiveMotion, Robot, Wrench};
+use blindfold_core::record::{CellFault, CommandedPose, InsertionRecord, Outcome, PatternRecord, TraceStep, Zone};
+use blindfold_core::{
+    CellError, FaultKind, ForceSensor, Geometry, GroundTruth, PoseIncrement, PrimitiveMotion, Robot, Wrench,
+};
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
@@ -169,7 +171,7 @@ pub struct Controller {
 enum Read {
     Ok(Observation),
     Saturated { force: f64 },
-    Fault(String),
+    Fault(CellFault),
 }
 
 impl Controller {
@@ -202,7 +204,7 @@ impl Controller {
                 match self.scaling.pattern(&wrench) {
                     Ok(pattern) => Read::Ok(Observation { wrench, force_n: force, pattern }),
                     Err(PatternError::OutOfRange { .. }) => Read::Saturated { force },
-                    Err(e) => Read::Fault(e.to_string()),
+                    Err(e) => Read::Fault(CellFault { kind: FaultKind::InvalidReading, message: e.to_string() }),
                 }
             }
             Err(CellError::Saturated { value, range, .. }) => {
@@ -210,7 +212,7 @@ impl Controller {
                 let force = value.abs() / range * self.scaling.force_range_n();
                 Read::Saturated { force }
             }
-            Err(e) => Read::Fault(e.to_string()),
+            Err(e) => Read::Fault(CellFault::new("", &e)),
         }
     }
 
@@ -333,7 +335,7 @@ impl Controller {
             let increment = action.increment(self.cfg.steps());
             if let Err(e) = cell.move_relative(&increment) {
                 run.processing_time += elapsed;
-                run.outcome = Outcome::CellFault(format!("move {motion}: {e}"));
+                run.outcome = Outcome::CellFault(CellFault::new(&format!("move {motion}"), &e));
                 break;
             }
             self.count_motion(&mut run, &mut ctx, motion, &increment, action.free.is_some());
@@ -433,7 +435,7 @@ impl Controller {
         match raw {
             Ok(w) => Some(w),
             Err(e) => {
-                run.outcome = Outcome::CellFault(format!("tare: {e}"));
+                run.outcome = Outcome::CellFault(CellFault::new("tare", &e));
                 None
             }
         }
@@ -489,7 +491,7 @@ impl Controller {
             if run.total_motions >= ins.step_budget {
                 return Err(Outcome::StepBudgetExhausted { budget: ins.step_budget });
             }
-            cell.move_relative(&inc).map_err(|e| Outcome::CellFault(format!("recovery lift: {e}")))?;
+            cell.move_relative(&inc).map_err(|e| Outcome::CellFault(CellFault::new("recovery lift", &e)))?;
             self.count_motion(run, ctx, PrimitiveMotion::ZPlus, &inc, false);
             let obs = match self.read(cell, bias) {
                 Read::Ok(obs) => obs,

@@ -127,9 +127,7 @@ impl Scaling {
     /// F of eq. (2) in newton-equivalents: `R_f * sqrt(sum (c_i / R_i)^2)` (see the module docs).
     /// Defined for any finite wrench, also beyond the range.
     pub fn force(&self, w: &Wrench) -> f64 {
-        let c = w.components();
-        let s: f64 = (0..6).map(|i| (c[i] / self.ranges[i]).powi(2)).sum();
-        self.ranges[0] * s.sqrt()
+        blindfold_core::SensorSpec { force_range_n: self.ranges[0], torque_range_nm: self.ranges[3] }.force_eq2(w)
     }
 }
 

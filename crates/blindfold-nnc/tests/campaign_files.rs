@@ -176,7 +176,7 @@ fn a_cell_failure_keeps_the_record_of_the_finished_insertions() {
         fn begin_trial(&mut self, s: &TrialSetup) -> Result<(), CellError> {
             self.1 += 1;
             if self.1 == 3 {
-                return Err(CellError::Fault("the robot stopped".into()));
+                return Err(CellError::RobotFault("the robot stopped".into()));
             }
             self.0.begin_trial(s)
         }

@@ -299,7 +299,10 @@ fn text_from_the_record_is_escaped() {
     let mut record = sample_campaign();
     record.protocol = "<script>alert('x')</script> & \"more\"".into();
     if let Some(i) = record.insertions.last_mut() {
-        i.outcome = blindfold_core::record::Outcome::CellFault("<b>link</b> lost & found".into());
+        i.outcome = blindfold_core::record::Outcome::CellFault(blindfold_core::record::CellFault {
+            kind: blindfold_core::FaultKind::RobotLinkLost,
+            message: "<b>link</b> lost & found".into(),
+        });
     }
     let dir = tempfile::tempdir().unwrap();
     let summary = render_report(&record, dir.path()).unwrap();

@@ -88,7 +88,8 @@ impl From<RsiError> for CellError {
             RsiError::InvalidMotion(reason) => CellError::InvalidMotion { reason: reason.into() },
             RsiError::Frame(f) => CellError::Protocol(f.to_string()),
             RsiError::Config(c) => CellError::Unsupported(c.to_string()),
-            e @ (RsiError::RobotSilent { .. } | RsiError::Halted(_)) => CellError::Fault(e.to_string()),
+            RsiError::RobotSilent { silent_ms, watchdog_ms } => CellError::RobotLinkLost { silent_ms, watchdog_ms },
+            e @ RsiError::Halted(_) => CellError::RobotFault(e.to_string()),
         }
     }
 }

@@ -165,7 +165,8 @@ fn a_silent_robot_trips_the_watchdog_and_halts_the_controller() {
     fake.stop();
     // A long motion that cannot finish: 10 mm at 0.05 mm per cycle.
     let e = robot.move_relative(&PoseIncrement { dz_m: -10e-3, ..PoseIncrement::ZERO }).unwrap_err();
-    assert!(matches!(e, CellError::Fault(_)), "{e}");
+    assert!(matches!(e, CellError::RobotLinkLost { .. } | CellError::RobotFault(_)), "{e}");
+    assert_eq!(e.kind(), blindfold_core::FaultKind::RobotLinkLost, "{e}");
     assert!(matches!(robot.fault(), Some(Fault::RobotSilent { .. })));
     // Latched: no motion is accepted afterwards.
     assert!(robot.move_relative(&PoseIncrement { dz_m: 1e-5, ..PoseIncrement::ZERO }).is_err());

@@ -665,7 +665,7 @@ impl Robot for SimCell {
         let mut t_exec = t;
         let mut phi_exec = phi;
         if sp > 0.0 {
-            let d = Normal::new(0.0, sp).map_err(|e| CellError::Fault(e.to_string()))?;
+            let d = Normal::new(0.0, sp).map_err(|e| CellError::Unsupported(e.to_string()))?;
             let e = Vector3::new(
                 d.sample(&mut self.robot_rng),
                 d.sample(&mut self.robot_rng),
@@ -675,7 +675,7 @@ impl Robot for SimCell {
             self.pose_error.0 = e;
         }
         if sr > 0.0 {
-            let d = Normal::new(0.0, sr).map_err(|e| CellError::Fault(e.to_string()))?;
+            let d = Normal::new(0.0, sr).map_err(|e| CellError::Unsupported(e.to_string()))?;
             let e = Vector3::new(
                 d.sample(&mut self.robot_rng),
                 d.sample(&mut self.robot_rng),
@@ -703,15 +703,7 @@ impl Robot for SimCell {
 impl ForceSensor for SimCell {
     fn read_wrench(&mut self) -> Result<Wrench, CellError> {
         let raw = self.raw_reading();
-        for (i, v) in raw.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(CellError::InvalidReading { component: COMPONENT_NAMES[i], value: *v });
-            }
-            let range = self.range(i);
-            if v.abs() >= range {
-                return Err(CellError::Saturated { component: COMPONENT_NAMES[i], value: range.copysign(*v), range });
-            }
-        }
+        self.config.sensor.spec().check(&Wrench::from_components(raw))?;
         Ok(Wrench::from_components(std::array::from_fn(|i| raw[i] - self.tare[i])))
     }
 }
@@ -759,8 +751,9 @@ impl Workcell for SimCell {
         for i in 0..6 {
             let std = if i < 3 { s.bias_std_n } else { s.bias_std_nm };
             if std > 0.0 {
-                self.bias[i] =
-                    Normal::new(0.0, std).map_err(|e| CellError::Fault(e.to_string()))?.sample(&mut self.sensor_rng);
+                self.bias[i] = Normal::new(0.0, std)
+                    .map_err(|e| CellError::Unsupported(e.to_string()))?
+                    .sample(&mut self.sensor_rng);
             }
         }
         self.summary = ContactSummary::default();

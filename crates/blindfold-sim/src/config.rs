@@ -30,7 +30,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Pounds-force to newtons.
-pub const LBF_N: f64 = 4.448_221_615_260_5;
+pub const LBF_N: f64 = blindfold_core::sensor::LBF_N;
 
 /// The whole simulator configuration. See the [module docs](self) for why the defaults are what
 /// they are.
@@ -204,6 +204,13 @@ pub struct SensorConfig {
     /// offset), as a user does before an insertion. Default true. Saturation is checked on the
     /// raw, untared signal, as in a real sensor.
     pub tare: bool,
+}
+
+impl SensorConfig {
+    /// The sensor's specification (its ranges), as the rest of the system checks it against.
+    pub fn spec(&self) -> blindfold_core::SensorSpec {
+        blindfold_core::SensorSpec { force_range_n: self.force_range_n, torque_range_nm: self.torque_range_nm }
+    }
 }
 
 /// The quasi-static equilibrium solver.

@@ -19,6 +19,9 @@ pub enum StudyError {
     /// The simulator rejected its configuration or a trial.
     #[error("simulator: {0}")]
     Sim(#[from] blindfold_sim::SimError),
+    /// The simulated cell could not be opened inside its safety decorators.
+    #[error("opening the simulated cell: {0}")]
+    Cell(#[from] blindfold_cell::OpenError),
     /// The cell could not set up a trial.
     #[error("{phase} trial {index} (seed {seed:#018x}): setting up: {source}")]
     Setup {

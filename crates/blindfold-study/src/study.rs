@@ -20,7 +20,7 @@ use blindfold_core::{Geometry, TrialSetup, Workcell};
 use blindfold_nnc::campaign::{SplitMix64, trial_seed};
 use blindfold_nnc::policy::{self, Policy};
 use blindfold_nnc::{Controller, InsertionMeta, Knowledge, Pkb, Protocol, SpiralSearch};
-use blindfold_sim::{SimCell, SimConfig};
+use blindfold_sim::SimConfig;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -251,7 +251,8 @@ pub fn run_trial(
     let started = Instant::now();
     let mut sim = sim.clone();
     sim.contact.friction = trial.friction;
-    let mut cell = SimCell::new(sim)?;
+    let cfg = controller.config();
+    let mut cell = blindfold_cell::open_sim(sim, &cfg.sensor_spec(), cfg.safety())?;
     let setup = TrialSetup::from_mm_deg(trial.geometry, trial.offset_mm, trial.offset_deg, trial.seed);
     cell.begin_trial(&setup).map_err(|source| StudyError::Setup {
         phase,

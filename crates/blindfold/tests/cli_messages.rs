@@ -205,9 +205,9 @@ fn hardware_flags_are_under_their_own_help_heading() {
         }
         // The command's own flags come before it.
         assert!(h.find("--seed").unwrap() < heading, "{cmd:?}:\n{h}");
-        // Defaults are shown rounded, not as 66.7233242289075.
-        assert!(h.contains("66.72") && !h.contains("66.7233"), "{cmd:?}:\n{h}");
-        assert!(h.contains("5.65") && !h.contains("5.6492"), "{cmd:?}:\n{h}");
+        // The Net F/T's range defaults to the controller's sensor, and is checked against it.
+        assert!(h.contains("must\n") || h.contains("must equal the controller's"), "{cmd:?}:\n{h}");
+        assert!(!h.contains("66.7233"), "{cmd:?}:\n{h}");
     }
 }
 

@@ -105,7 +105,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     for path in [&args.ekb, &args.json].into_iter().flatten() {
         super::check_writable(path)?;
     }
-    let mut cell = open_cell(&args.cell)?;
+    let mut cell = open_cell(&args.cell, &cfg)?;
     let bar = indicatif::ProgressBar::new(protocol.insertions.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} insertions {msg}")

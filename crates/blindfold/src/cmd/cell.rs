@@ -4,8 +4,10 @@
 //! (the hardware cells) is added here once and every command gets it.
 
 use anyhow::Context as _;
-use blindfold_core::Workcell;
-use blindfold_sim::{SimCell, SimConfig};
+use blindfold_core::safety::{Guarded, SafetyLimits};
+use blindfold_core::{SensorSpec, Workcell};
+use blindfold_nnc::NncConfig;
+use blindfold_sim::SimConfig;
 use std::path::PathBuf;
 
 /// Which cell to drive.
@@ -61,15 +63,14 @@ pub fn describe_cell(args: &CellArgs) -> anyhow::Result<serde_json::Value> {
     })
 }
 
-/// Opens the cell `args` describe.
-pub fn open_cell(args: &CellArgs) -> anyhow::Result<Box<dyn Workcell + Send>> {
+/// Opens the cell `args` describe, inside the safety decorators with the `[safety]` limits of
+/// `controller`, after checking that the cell's sensor is the one the controller scales by
+/// (`blindfold_cell`).
+pub fn open_cell(args: &CellArgs, controller: &NncConfig) -> anyhow::Result<Box<dyn Workcell + Send>> {
+    let sensor = controller.sensor_spec();
     match args.cell {
-        CellKind::Sim => {
-            let config = sim_config(args)?;
-            let cell = SimCell::new(config).context("starting the simulator")?;
-            Ok(Box::new(cell))
-        }
-        CellKind::Rsi => Ok(Box::new(open_network_cell(&args.rsi)?)),
+        CellKind::Sim => Ok(Box::new(blindfold_cell::open_sim(sim_config(args)?, &sensor, controller.safety())?)),
+        CellKind::Rsi => Ok(Box::new(open_network_cell(&args.rsi, &sensor, controller.safety())?)),
     }
 }
 
@@ -122,14 +123,14 @@ pub struct RsiCellArgs {
     /// Use buffered RDT streaming (several records per datagram).
     #[arg(long)]
     pub netft_buffered: bool,
-    /// Force range of the sensor, N: a reading at the range is reported as saturated [default:
-    /// 66.72, i.e. 15 lbf, the paper's sensor].
-    // The exact value is the default; `--help` shows it rounded (the full 66.7233242289075 is noise there).
-    #[arg(long, default_value_t = blindfold_core::paper::SENSOR_RANGE_N, hide_default_value = true)]
-    pub netft_range_n: f64,
-    /// Torque range of the sensor, N m [default: 5.65, i.e. 50 lbf in].
-    #[arg(long, default_value_t = 50.0 * 4.448_221_615_260_5 * 0.0254, hide_default_value = true)]
-    pub netft_range_nm: f64,
+    /// Force range of the sensor, N: a reading at the range is reported as saturated. It must
+    /// equal the controller's `[sensor] force_range_n` (checked at start) [default: that value].
+    #[arg(long, value_name = "N")]
+    pub netft_range_n: Option<f64>,
+    /// Torque range of the sensor, N m; must equal `[sensor] torque_range_nm` [default: that
+    /// value].
+    #[arg(long, value_name = "NM")]
+    pub netft_range_nm: Option<f64>,
     /// The sensor is faulted when no sample, or no new `ft_sequence`, arrived for this long, ms.
     #[arg(long, default_value_t = 100)]
     pub netft_stale_ms: u64,
@@ -151,10 +152,14 @@ fn netft_calibration(s: &str) -> anyhow::Result<blindfold_netft::Calibration> {
 }
 
 /// Opens the hardware cell: binds the RSI streamer, connects to the Net F/T (calibration, start
-/// streaming), then waits for the robot to start streaming.
-pub fn open_network_cell(a: &RsiCellArgs) -> anyhow::Result<NetworkCell> {
-    use blindfold_netft::{CalibrationSource, NetFtSensor, NetFtSettings, StreamMode};
-    use blindfold_rsi::{RsiRobot, RsiSettings};
+/// streaming), then waits for the robot to start streaming; inside the safety decorators.
+fn open_network_cell(
+    a: &RsiCellArgs,
+    sensor: &SensorSpec,
+    limits: &SafetyLimits,
+) -> anyhow::Result<Guarded<blindfold_cell::NetworkCell>> {
+    use blindfold_netft::{CalibrationSource, NetFtSettings, StreamMode};
+    use blindfold_rsi::RsiSettings;
     use std::time::Duration;
     let listen = a.robot_listen.context("--cell rsi needs --robot-listen IP:PORT (where the robot sends RSI)")?;
     let netft = a.netft.context("--cell rsi needs --netft IP:PORT (the Net F/T's RDT address, port 49152)")?;
@@ -184,87 +189,30 @@ pub fn open_network_cell(a: &RsiCellArgs) -> anyhow::Result<NetworkCell> {
         watchdog: Duration::from_millis(a.rsi_watchdog_ms),
         connect_timeout,
         ..RsiSettings::default()
-    }
-    .check()?;
-    let robot = RsiRobot::start(rsi).with_context(|| format!("listening for the robot on {listen}"))?;
+    };
     let calibration = match &a.netft_calibration {
         Some(s) => CalibrationSource::Fixed(netft_calibration(s)?),
         None => CalibrationSource::Query(
             a.netft_calib.unwrap_or_else(|| std::net::SocketAddr::new(netft.ip(), blindfold_netft::CALIB_PORT)),
         ),
     };
-    let (f, t) = (a.netft_range_n, a.netft_range_nm);
-    let sensor = NetFtSensor::connect(NetFtSettings {
+    // The range given on the command line, if any, must be the controller's sensor.
+    let range = match (a.netft_range_n, a.netft_range_nm) {
+        (None, None) => None,
+        (f, t) => {
+            let (f, t) = (f.unwrap_or(sensor.force_range_n), t.unwrap_or(sensor.torque_range_nm));
+            Some([f, f, f, t, t, t])
+        }
+    };
+    let settings = NetFtSettings {
         calibration,
         mode: if a.netft_buffered { StreamMode::Buffered } else { StreamMode::Realtime },
         stale_after: Duration::from_millis(a.netft_stale_ms),
-        range: Some([f, f, f, t, t, t]),
+        range,
         ..NetFtSettings::new(netft)
-    })
-    .with_context(|| format!("connecting to the Net F/T at {netft}"))?;
-    robot
-        .wait_connected(connect_timeout)
-        .with_context(|| format!("waiting for the robot's RSI datagrams on {listen}"))?;
-    Ok(NetworkCell { robot, sensor, fault: None })
-}
-
-/// The hardware cell: the robot over RSI and the sensor over Net F/T, joined into a
-/// [`Workcell`].
-///
-/// - `begin_trial` streams the robot back to where streaming started (undoing every correction,
-///   out along z first when below the start) and re-biases the sensor in free space. The trial's
-///   offset is physical here: it cannot be set by software, so it is ignored (the emulator sets
-///   it with its own `--offset`).
-/// - A device fault of the sensor (status word, stale, dropout, link error) latches: no motion
-///   is accepted afterwards, not even to start the next trial, because nothing senses the
-///   contact any more. Saturation does not latch: the controller stops on it, and the next trial
-///   may retract.
-#[derive(Debug)]
-pub struct NetworkCell {
-    /// The robot.
-    pub robot: blindfold_rsi::RsiRobot,
-    /// The sensor.
-    pub sensor: blindfold_netft::NetFtSensor,
-    fault: Option<String>,
-}
-
-impl NetworkCell {
-    fn refuse(&self) -> Result<(), blindfold_core::CellError> {
-        match &self.fault {
-            Some(f) => Err(blindfold_core::CellError::Fault(format!("halted after a sensor fault: {f}"))),
-            None => Ok(()),
-        }
-    }
-}
-
-impl blindfold_core::Robot for NetworkCell {
-    fn move_relative(&mut self, increment: &blindfold_core::PoseIncrement) -> Result<(), blindfold_core::CellError> {
-        self.refuse()?;
-        self.robot.move_relative(increment)
-    }
-}
-
-impl blindfold_core::ForceSensor for NetworkCell {
-    fn read_wrench(&mut self) -> Result<blindfold_core::Wrench, blindfold_core::CellError> {
-        use blindfold_core::CellError;
-        self.refuse()?;
-        let r = self.sensor.read_wrench();
-        if let Err(e @ (CellError::Fault(_) | CellError::Timeout { .. } | CellError::Io(_) | CellError::Protocol(_))) =
-            &r
-        {
-            self.fault = Some(e.to_string());
-        }
-        r
-    }
-}
-
-impl Workcell for NetworkCell {
-    fn begin_trial(&mut self, _setup: &blindfold_core::TrialSetup) -> Result<(), blindfold_core::CellError> {
-        self.refuse()?;
-        self.robot.return_to_start()?;
-        self.sensor.bias()?;
-        Ok(())
-    }
+    };
+    blindfold_cell::open_network(rsi, settings, connect_timeout, sensor, limits)
+        .with_context(|| format!("opening the hardware cell (robot on {listen}, Net F/T at {netft})"))
 }
 
 #[cfg(test)]

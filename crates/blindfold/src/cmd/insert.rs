@@ -79,7 +79,7 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
     for path in [&args.ekb, &args.trace, &args.json].into_iter().flatten() {
         super::check_writable(path)?;
     }
-    let mut cell = open_cell(&args.cell)?;
+    let mut cell = open_cell(&args.cell, &cfg)?;
     let [dx, dy, drz] = args.offset;
     let setup = TrialSetup::from_mm_deg(args.geometry, [dx, dy], drz, args.seed);
     cell.begin_trial(&setup).context("setting up the trial")?;

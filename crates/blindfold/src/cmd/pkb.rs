@@ -81,7 +81,7 @@ pub fn run(cmd: PkbCommand) -> anyhow::Result<()> {
                 println!("wrote {}", args.output.display());
                 return Ok(());
             }
-            let mut cell = open_cell(&args.cell)?;
+            let mut cell = open_cell(&args.cell, &cfg)?;
             let source = format!("{:?} cell", args.cell.cell).to_lowercase();
             let source = match &args.cell.sim_config {
                 Some(p) => format!("{source} ({})", p.display()),

@@ -37,6 +37,11 @@ pub struct RsiSettings {
     /// of RSI) reuses the last correction it received, `false` holds still. The streamer accounts
     /// for it when the robot's `Delay` count rises.
     pub late_reply_repeats_last: bool,
+    /// Real-time priority of the streamer thread: `Some(1..=99)` runs it under SCHED_FIFO at
+    /// that priority (where the system allows it: CAP_SYS_NICE or an rtprio limit; refused with a
+    /// message otherwise), so a loaded host does not make it miss the robot's cycles. `None`
+    /// leaves it an ordinary thread.
+    pub rt_priority: Option<u8>,
 }
 
 impl Default for RsiSettings {
@@ -55,6 +60,7 @@ impl Default for RsiSettings {
             connect_timeout: Duration::from_secs(5),
             move_timeout_margin: Duration::from_millis(500),
             late_reply_repeats_last: true,
+            rt_priority: None,
         }
     }
 }
@@ -111,6 +117,11 @@ impl RsiSettings {
         }
         if self.connect_timeout.is_zero() {
             return Err(ConfigError::Duration { name: "connect_timeout", value_ms: 0, reason: "must be > 0" });
+        }
+        if let Some(p) = self.rt_priority {
+            if !(1..=99).contains(&p) {
+                return Err(ConfigError::Priority(p));
+            }
         }
         Ok(RsiConfig { s: self })
     }

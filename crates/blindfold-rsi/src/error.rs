@@ -7,6 +7,9 @@ use blindfold_core::CellError;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ConfigError {
+    /// A real-time priority outside SCHED_FIFO's 1..=99.
+    #[error("invalid real-time priority {0}: SCHED_FIFO priorities are 1 to 99")]
+    Priority(u8),
     /// SENTYPE must be 1 to 32 ASCII letters, digits or `_` (it is written into every reply).
     #[error("invalid SENTYPE `{0}`: use 1 to 32 ASCII letters, digits or _")]
     SenType(String),
@@ -39,6 +42,9 @@ pub enum RsiError {
     /// Invalid settings.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// The system refused real time (the streamer's priority, or locking memory).
+    #[error("real time refused: {0}")]
+    RealTime(String),
     /// Socket error.
     #[error("RSI socket")]
     Io(#[from] std::io::Error),
@@ -88,6 +94,7 @@ impl From<RsiError> for CellError {
             RsiError::InvalidMotion(reason) => CellError::InvalidMotion { reason: reason.into() },
             RsiError::Frame(f) => CellError::Protocol(f.to_string()),
             RsiError::Config(c) => CellError::Unsupported(c.to_string()),
+            e @ RsiError::RealTime(_) => CellError::Unsupported(e.to_string()),
             RsiError::RobotSilent { silent_ms, watchdog_ms } => CellError::RobotLinkLost { silent_ms, watchdog_ms },
             e @ RsiError::Halted(_) => CellError::RobotFault(e.to_string()),
         }

@@ -29,6 +29,7 @@ pub mod connection;
 pub mod error;
 pub mod frame;
 pub mod plan;
+pub mod realtime;
 pub mod robot;
 pub mod rotation;
 pub mod stats;

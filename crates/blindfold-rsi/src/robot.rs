@@ -50,8 +50,26 @@ impl RsiRobot {
         let local = conn.local_addr()?;
         let shared = Arc::new(Shared::new());
         let (sh, c) = (Arc::clone(&shared), cfg.clone());
-        let thread =
-            std::thread::Builder::new().name("rsi-streamer".into()).spawn(move || streamer::run(conn, c, sh))?;
+        // The thread takes its real-time priority itself, and says whether it got it before it
+        // serves a single cycle: a refused priority is an error of `start`, not a silent downgrade.
+        let priority = s.rt_priority;
+        let (ready, started) = std::sync::mpsc::sync_channel::<Result<(), String>>(1);
+        let thread = std::thread::Builder::new().name("rsi-streamer".into()).spawn(move || {
+            let got = priority.map_or(Ok(()), crate::realtime::make_current_thread_fifo);
+            let refused = got.is_err();
+            let _ = ready.send(got);
+            if !refused {
+                streamer::run(conn, c, sh);
+            }
+        })?;
+        match started.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(why)) => {
+                let _ = thread.join();
+                return Err(RsiError::RealTime(why));
+            }
+            Err(_) => return Err(RsiError::RealTime("the streamer thread ended before it started".into())),
+        }
         let limits = limits_units(s.max_mm_per_cycle, s.max_deg_per_cycle);
         Ok(RsiRobot { shared, thread: Some(thread), local, cfg, limits, next_id: 1 })
     }

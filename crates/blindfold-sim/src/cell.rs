@@ -2,7 +2,7 @@
 
 use crate::config::{InvalidConfig, NoiseModel, SimConfig};
 use crate::contact::{BodyPose, Class, ContactModel, Memory, Sample};
-use crate::equilibrium::{Holder, solve};
+use crate::equilibrium::{Holder, Workspace, solve};
 use crate::hole::Hole;
 use crate::peg::{Peg, cross_section};
 use blindfold_core::wrench::COMPONENT_NAMES;
@@ -168,6 +168,8 @@ pub struct SimCell {
     holder: Holder,
     memory: Memory,
     scratch: Memory,
+    /// The solver's buffers.
+    workspace: Workspace,
     /// Actual peg pose, hole frame.
     actual: BodyPose,
     /// Pose the holder pulls towards (commanded plus positioning errors), hole frame.
@@ -225,6 +227,7 @@ impl SimCell {
             holder,
             memory: Memory { peg: Vec::new(), edge: Vec::new(), peg_cap: Vec::new(), edge_cap: Vec::new() },
             scratch: Memory { peg: Vec::new(), edge: Vec::new(), peg_cap: Vec::new(), edge_cap: Vec::new() },
+            workspace: Workspace::default(),
             actual: identity,
             target: identity,
             commanded: identity,
@@ -355,16 +358,16 @@ impl SimCell {
         // equilibrium); only if that fails, go through the robust energy phase first (the
         // previous sub-step's friction caps held fixed, so every force is an energy gradient),
         // then the exact law from there. See `equilibrium`.
-        let mut solved =
-            solve(model, &self.holder, &prev, &sub, &prev, &self.memory, true, s.max_iterations, s.tolerance_n);
+        let ws = &mut self.workspace;
+        let (it, tol) = (s.max_iterations, s.tolerance_n);
+        let mut solved = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, true, it, tol, ws);
         self.stats.iterations += solved.iterations as u64;
         if !solved.converged {
             let loose = (10.0 * s.tolerance_n).max(1e-2);
-            let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, s.max_iterations, loose);
+            let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, it, loose, ws);
             self.stats.iterations += first.iterations as u64;
             let start = if first.converged { first.pose } else { prev };
-            solved =
-                solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, s.max_iterations, s.tolerance_n);
+            solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
             self.stats.iterations += solved.iterations as u64;
         }
         self.stats.substeps += 1;

@@ -111,15 +111,26 @@ impl Memory {
     }
 }
 
-/// Contact wrench about the peg tip and its tangent stiffness.
+/// Contact wrench about the peg tip (its tangent stiffness is [`ContactModel::stiffness`] of the
+/// contacts the evaluation found).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Evaluation {
     pub force: Vector3<f64>,
     pub moment: Vector3<f64>,
-    /// d(-wrench)/d(twist), twist = (dt, dphi) about the tip.
-    pub stiffness: Matrix6<f64>,
     pub energy_j: f64,
-    pub active: usize,
+}
+
+/// What the tangent stiffness needs of one active contact, kept by [`ContactModel::evaluate`] so
+/// the stiffness is assembled only for the evaluations that need it (an accepted line-search
+/// trial, a rejected full step's lookahead), without evaluating the contacts again.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Active {
+    lever: Vector3<f64>,
+    normal: Vector3<f64>,
+    f_t: Vector3<f64>,
+    trial_n: f64,
+    cap_n: f64,
+    stick: bool,
 }
 
 /// Samples per chunk of the broad phase: a chunk test costs about as much as one sample's.
@@ -455,38 +466,46 @@ impl ContactModel {
         }
     }
 
-    /// Contact wrench about the tip, tangent stiffness and energy at `pose` (see
-    /// [`ContactModel::for_each`] for `implicit`; the energy is only meaningful without it).
-    /// Without `with_stiffness` the stiffness is left zero: a line-search trial that is rejected
-    /// needs only the wrench and energy, and the stiffness is a third of an evaluation's work.
+    /// Contact wrench about the tip and energy at `pose` (see [`ContactModel::for_each`] for
+    /// `implicit`; the energy is only meaningful without it); the active contacts go to `actives`
+    /// (cleared first; a buffer the caller reuses, so the hot path does not allocate), for
+    /// [`ContactModel::stiffness`].
     pub fn evaluate(
         &self,
         pose: &BodyPose,
         prev: &BodyPose,
         memory: &Memory,
         implicit: bool,
-        with_stiffness: bool,
+        actives: &mut Vec<Active>,
     ) -> Evaluation {
-        let mut ev = Evaluation {
-            force: Vector3::zeros(),
-            moment: Vector3::zeros(),
-            stiffness: Matrix6::zeros(),
-            energy_j: 0.0,
-            active: 0,
-        };
-        let kt = self.kt;
-        let k = self.k;
-        let mu_k = self.mu * k;
+        let mut ev = Evaluation { force: Vector3::zeros(), moment: Vector3::zeros(), energy_j: 0.0 };
+        actives.clear();
         self.for_each(pose, prev, memory, implicit, |s| {
             let f = s.force();
             let lever = s.point - pose.t;
             ev.force += f;
             ev.moment += lever.cross(&f);
             ev.energy_j += s.energy_j;
-            ev.active += 1;
-            if !with_stiffness {
-                return;
-            }
+            actives.push(Active {
+                lever,
+                normal: s.normal,
+                f_t: s.f_t,
+                trial_n: s.trial_n,
+                cap_n: s.cap_n,
+                stick: s.stick,
+            });
+        });
+        ev
+    }
+
+    /// The contacts' tangent stiffness, d(-wrench)/d(twist) with twist = (dt, dphi) about the
+    /// tip, from the `actives` of an evaluation with the same `implicit`.
+    pub fn stiffness(&self, actives: &[Active], implicit: bool) -> Matrix6<f64> {
+        let kt = self.kt;
+        let k = self.k;
+        let mu_k = self.mu * k;
+        let mut out = Matrix6::zeros();
+        for s in actives {
             let n = s.normal;
             let nn = n * n.transpose();
             // Tangent K_p = -df/dp (the depth falls as the point moves along n): the normal
@@ -503,9 +522,9 @@ impl ContactModel {
             } else {
                 nn * k
             };
-            add_point_stiffness(&mut ev.stiffness, &kp, &lever);
-        });
-        ev
+            add_point_stiffness(&mut out, &kp, &s.lever);
+        }
+        out
     }
 
     /// Writes into `next` the friction state of the converged `pose` (sliding anchors are dragged,

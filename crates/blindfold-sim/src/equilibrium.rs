@@ -26,7 +26,7 @@
 //! [`SolverStats::unconverged`](crate::SolverStats). Deterministic throughout: no randomness,
 //! fixed iteration order, so the same inputs give bit-identical results.
 
-use crate::contact::{BodyPose, ContactModel, Memory, add_point_stiffness, skew};
+use crate::contact::{Active, BodyPose, ContactModel, Memory, add_point_stiffness, skew};
 use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 /// Lever length that weighs moments against forces in the residual norm, m.
@@ -52,11 +52,13 @@ pub(crate) struct Holder {
 pub(crate) struct Residual {
     pub force: Vector3<f64>,
     pub moment: Vector3<f64>,
+    /// Zero until [`Residual::add_tangent`].
     pub stiffness: Matrix6<f64>,
-    /// The contacts' part of `stiffness`.
-    pub contact_stiffness: Matrix6<f64>,
     /// Total potential energy (holder, gravity, contacts), J.
     pub energy_j: f64,
+    /// The holder's spring force and its lever from the tip, for the tangent.
+    f_spring: Vector3<f64>,
+    lever_c: Vector3<f64>,
 }
 
 impl Residual {
@@ -67,8 +69,28 @@ impl Residual {
     fn converged(&self, tolerance_n: f64) -> bool {
         self.force.norm() < tolerance_n && self.moment.norm() < tolerance_n * MOMENT_SCALE_M
     }
+
+    /// Fills in the tangent stiffness: the contacts' (`contact`, from the evaluation's active
+    /// contacts) plus the holder's.
+    fn add_tangent(&mut self, holder: &Holder, contact: &Matrix6<f64>) {
+        let mut stiffness = *contact;
+        add_point_stiffness(&mut stiffness, &Matrix3::from_diagonal(&holder.k_lin), &self.lever_c);
+        // Geometric term: the spring force's lever turns with the peg, d(l x f)/dphi = [f]x [l]x.
+        let geometric = -(skew(&self.f_spring) * skew(&self.lever_c));
+        for i in 0..3 {
+            for j in 0..3 {
+                stiffness[(i + 3, j + 3)] += geometric[(i, j)];
+            }
+        }
+        for i in 0..3 {
+            stiffness[(i + 3, i + 3)] += holder.k_rot[i];
+        }
+        self.stiffness = stiffness;
+    }
 }
 
+/// The residual at `pose` without its tangent; the active contacts go to `actives` (see
+/// [`ContactModel::evaluate`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn residual(
     model: &ContactModel,
@@ -78,39 +100,38 @@ pub(crate) fn residual(
     prev: &BodyPose,
     memory: &Memory,
     implicit: bool,
-    with_stiffness: bool,
+    actives: &mut Vec<Active>,
 ) -> Residual {
-    let ev = model.evaluate(pose, prev, memory, implicit, with_stiffness);
+    let ev = model.evaluate(pose, prev, memory, implicit, actives);
     let axis = pose.rotation().column(2).into_owned();
     let lever_c = axis * holder.centre_m;
     let centre = pose.t + lever_c;
     let centre_cmd = cmd.t + cmd.rotation().column(2) * holder.centre_m;
     let f_spring = holder.k_lin.component_mul(&(centre_cmd - centre));
     let m_spring = holder.k_rot.component_mul(&(cmd.q * pose.q.inverse()).scaled_axis());
-    // (Energy below.)
     let f_gravity = Vector3::new(0.0, 0.0, -holder.weight_n);
     let lever_g = axis * holder.com_m;
     let force = ev.force + f_spring + f_gravity;
     let moment = ev.moment + lever_c.cross(&f_spring) + m_spring + lever_g.cross(&f_gravity);
-    let contact_stiffness = ev.stiffness;
-    let mut stiffness = ev.stiffness;
-    if !with_stiffness {
-        let energy_j = residual_energy(holder, pose, cmd, &centre_cmd, &centre, &lever_g, ev.energy_j);
-        return Residual { force, moment, stiffness, contact_stiffness, energy_j };
-    }
-    add_point_stiffness(&mut stiffness, &Matrix3::from_diagonal(&holder.k_lin), &lever_c);
-    // Geometric term: the spring force's lever turns with the peg, d(l x f)/dphi = [f]x [l]x.
-    let geometric = -(skew(&f_spring) * skew(&lever_c));
-    for i in 0..3 {
-        for j in 0..3 {
-            stiffness[(i + 3, j + 3)] += geometric[(i, j)];
-        }
-    }
-    for i in 0..3 {
-        stiffness[(i + 3, i + 3)] += holder.k_rot[i];
-    }
     let energy_j = residual_energy(holder, pose, cmd, &centre_cmd, &centre, &lever_g, ev.energy_j);
-    Residual { force, moment, stiffness, contact_stiffness, energy_j }
+    Residual { force, moment, stiffness: Matrix6::zeros(), energy_j, f_spring, lever_c }
+}
+
+/// The residual at `pose` with its tangent.
+#[allow(clippy::too_many_arguments)]
+fn residual_with_tangent(
+    model: &ContactModel,
+    holder: &Holder,
+    pose: &BodyPose,
+    cmd: &BodyPose,
+    prev: &BodyPose,
+    memory: &Memory,
+    implicit: bool,
+    actives: &mut Vec<Active>,
+) -> Residual {
+    let mut r = residual(model, holder, pose, cmd, prev, memory, implicit, actives);
+    r.add_tangent(holder, &model.stiffness(actives, implicit));
+    r
 }
 
 /// Total potential energy: the holder's springs, gravity and the contacts' `contact_j`.
@@ -141,6 +162,18 @@ pub(crate) fn apply_twist(pose: &BodyPose, twist: &Vector6<f64>, alpha: f64) -> 
     BodyPose { t: pose.t + dt, q }
 }
 
+/// Buffers of active contacts the solver reuses from one call to the next (no allocation on the
+/// hot path once they have grown).
+#[derive(Debug, Default)]
+pub(crate) struct Workspace {
+    /// At the current iterate.
+    current: Vec<Active>,
+    /// At the full Newton step (its stiffness may become the lookahead).
+    full: Vec<Active>,
+    /// At a shortened line-search trial.
+    trial: Vec<Active>,
+}
+
 /// Outcome of one sub-step solve.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Solved {
@@ -166,9 +199,10 @@ pub(crate) fn solve(
     implicit: bool,
     max_iterations: usize,
     tolerance_n: f64,
+    ws: &mut Workspace,
 ) -> Solved {
     let mut pose = *start;
-    let mut res = residual(model, holder, &pose, cmd, prev, memory, implicit, true);
+    let mut res = residual_with_tangent(model, holder, &pose, cmd, prev, memory, implicit, &mut ws.current);
     // Contact stiffness met by a rejected full step: added to the next tangent so Newton sees a
     // contact that its step would activate (a stiff penalty spring it does not yet touch), instead
     // of proposing the same overlong step again and crawling towards the contact.
@@ -200,33 +234,29 @@ pub(crate) fn solve(
         let mut alpha = 1.0;
         let mut accepted = None;
         let merit0 = res.merit();
-        let mut rejected_full = None;
         lookahead = Matrix6::zeros();
         for k in 0..30 {
             let trial = apply_twist(&pose, &step, alpha);
-            // The full step's stiffness may become the lookahead; a shorter trial's is only
-            // needed if it is accepted, and is computed then (the same numbers: bit-identical).
-            let r = residual(model, holder, &trial, cmd, prev, memory, implicit, k == 0);
+            // The full step's contacts are kept apart: their stiffness may become the lookahead.
+            // A trial's tangent is only assembled if it is accepted.
+            let actives = if k == 0 { &mut ws.full } else { &mut ws.trial };
+            let mut r = residual(model, holder, &trial, cmd, prev, memory, implicit, actives);
             let ok = if by_energy {
                 r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0)
             } else {
                 r.merit() < (1.0 - 1e-4 * alpha) * merit0
             };
             if r.energy_j.is_finite() && ok {
-                let r = if k == 0 { r } else { residual(model, holder, &trial, cmd, prev, memory, implicit, true) };
+                r.add_tangent(holder, &model.stiffness(actives, implicit));
                 accepted = Some((trial, r));
                 break;
             }
-            if k == 0 {
-                rejected_full = Some(r.contact_stiffness);
-            }
             alpha *= 0.5;
         }
-        // Only when the step had to be cut hard (a stiff contact in its way).
+        // Only when the step had to be cut hard (a stiff contact in its way): then the full step
+        // was rejected.
         if alpha < 1.0 / 16.0 {
-            if let Some(k) = rejected_full {
-                lookahead = k;
-            }
+            lookahead = model.stiffness(&ws.full, implicit);
         }
         match accepted {
             Some((p, r)) => {

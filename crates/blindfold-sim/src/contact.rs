@@ -247,6 +247,20 @@ fn edge_chunks(edges: &[Vector3<f64>], peg: &Peg, tube_m: f64, grow_m: f64) -> V
     out
 }
 
+/// An upper bound of the spectral norm of `M`, the horizontal (x, y) block of `R - I`: how far
+/// `R` can move a horizontal vector within the horizontal plane, per unit length. It is second
+/// order in a tilt (1 - cos) and first order only in a turn about the vertical, so the broad
+/// phases stay tight on a tilted peg, where `|R - I|` (first order in the tilt) would open every
+/// chunk near the wall. A hair above the exact value so rounding cannot make it optimistic.
+#[inline]
+fn horizontal_turn(r: &Matrix3<f64>) -> f64 {
+    let (a, b, c, d) = (r[(0, 0)] - 1.0, r[(0, 1)], r[(1, 0)], r[(1, 1)] - 1.0);
+    let f2 = a * a + b * b + c * c + d * d;
+    let det = a * d - b * c;
+    let s2 = 0.5 * (f2 + (f2 * f2 - 4.0 * det * det).max(0.0).sqrt());
+    s2.sqrt() * (1.0 + 1e-9) + 1e-15
+}
+
 /// The geometry and contact law of one peg/hole pair.
 #[derive(Debug)]
 pub(crate) struct ContactModel {
@@ -357,11 +371,12 @@ impl ContactModel {
         let r_prev = prev.rotation();
         // Per level (rim, ring, face): skip it whole if it is above the block, or if it lies
         // inside the hole clear of the wall: every sample q of a level at height h sits at
-        // p = c + (R - I) q_xy + q_xy with c the level's centre, and the peg's 2-D distance is
-        // 1-Lipschitz, so s_peg(p) <= |c_xy| + |R - I| r_bound; the hole is the peg grown by the
+        // p_xy = c_xy + q_xy + M q_xy with c the level's centre and M the horizontal block of
+        // R - I (q_xy is horizontal: the height is in c), and the peg's 2-D distance is
+        // 1-Lipschitz, so s_peg(p) <= |c_xy| + |M| r_bound; the hole is the peg grown by the
         // half clearance, so below that no sample can touch.
         let tilt = (r[(2, 0)] * r[(2, 0)] + r[(2, 1)] * r[(2, 1)]).sqrt();
-        let turn = 2.0 * (0.5 * pose.q.angle()).sin();
+        let turn = horizontal_turn(&r);
         for (&(_, _, h), &(c0, c1)) in self.peg.levels.iter().zip(&self.level_chunks) {
             let centre = t + r.column(2) * h;
             if centre.z - self.bound_r * tilt >= 0.0 {
@@ -423,10 +438,16 @@ impl ContactModel {
         if lowest > self.hole.wall_edge_centre()[1] + radius {
             return;
         }
+        // An edge point e sits in the peg frame at q_xy = (e - t)_xy + M^T (e - t)_xy + a dz, with
+        // a = (r20, r21) and dz = e_z - t_z the same for the whole ring: the peg's axis at the
+        // ring's height is at t_xy - a dz, exactly; only M^T (e - t)_xy is bounded.
+        let dz = self.hole.wall_edge_centre()[1] - t.z;
+        let (ax, ay) = (t.x - r[(2, 0)] * dz, t.y - r[(2, 1)] * dz);
         for chunk in &self.edge_chunks {
-            let err = turn * ((chunk.centre - t).norm() + chunk.radius_m);
+            let (cx, cy) = (chunk.centre.x - t.x, chunk.centre.y - t.y);
+            let err = turn * ((cx * cx + cy * cy).sqrt() + chunk.radius_m);
             let clear = chunk.safe.iter().any(|&[ox, oy, rho]| {
-                let (dx, dy, m) = (t.x - ox, t.y - oy, rho - err);
+                let (dx, dy, m) = (ax - ox, ay - oy, rho - err);
                 m > 0.0 && dx * dx + dy * dy < m * m
             });
             if clear {

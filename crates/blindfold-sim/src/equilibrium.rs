@@ -108,12 +108,14 @@ pub(crate) fn residual(
     let centre = pose.t + lever_c;
     let centre_cmd = cmd.t + cmd.rotation().column(2) * holder.centre_m;
     let f_spring = holder.k_lin.component_mul(&(centre_cmd - centre));
-    let m_spring = holder.k_rot.component_mul(&(cmd.q * pose.q.inverse()).scaled_axis());
+    // The holder's rotation, computed once for its moment and its energy (an `atan2`).
+    let phi = (cmd.q * pose.q.inverse()).scaled_axis();
+    let m_spring = holder.k_rot.component_mul(&phi);
     let f_gravity = Vector3::new(0.0, 0.0, -holder.weight_n);
     let lever_g = axis * holder.com_m;
     let force = ev.force + f_spring + f_gravity;
     let moment = ev.moment + lever_c.cross(&f_spring) + m_spring + lever_g.cross(&f_gravity);
-    let energy_j = residual_energy(holder, pose, cmd, &centre_cmd, &centre, &lever_g, ev.energy_j);
+    let energy_j = residual_energy(holder, pose, &phi, &centre_cmd, &centre, &lever_g, ev.energy_j);
     Residual { force, moment, stiffness: Matrix6::zeros(), energy_j, f_spring, lever_c }
 }
 
@@ -139,16 +141,15 @@ fn residual_with_tangent(
 fn residual_energy(
     holder: &Holder,
     pose: &BodyPose,
-    cmd: &BodyPose,
+    phi: &Vector3<f64>,
     centre_cmd: &Vector3<f64>,
     centre: &Vector3<f64>,
     lever_g: &Vector3<f64>,
     contact_j: f64,
 ) -> f64 {
     let d_c = centre_cmd - centre;
-    let phi = (cmd.q * pose.q.inverse()).scaled_axis();
     0.5 * d_c.dot(&holder.k_lin.component_mul(&d_c))
-        + 0.5 * phi.dot(&holder.k_rot.component_mul(&phi))
+        + 0.5 * phi.dot(&holder.k_rot.component_mul(phi))
         + holder.weight_n * (pose.t.z + lever_g.z)
         + contact_j
 }

@@ -402,8 +402,9 @@ impl ContactModel {
                         continue;
                     }
                     let p = t + r * qv;
-                    // Nine samples in ten are here, inside the hole clear of the wall.
-                    if self.hole.surely_clear(p.x, p.y) {
+                    // Nine samples in ten are here, inside the hole clear of the wall or, in the
+                    // chamfer's mouth, clear of the chamfer.
+                    if self.hole.surely_clear_at(p.x, p.y, p.z) {
                         continue;
                     }
                     let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };

@@ -126,6 +126,19 @@ impl Hole {
         self.shape.surely_inside([x, y], 0.0)
     }
 
+    /// Whether a point at `(x, y, z)` (hole frame, m, `z < 0`) is surely in the hole's free space
+    /// at its height, so [`Hole::penetration`] would return `None`: inside the cross-section
+    /// widened by the chamfer there (by more than a picometre, so rounding cannot make it
+    /// optimistic), or, below the chamfer, inside the cross-section itself (the test of
+    /// [`Hole::surely_clear`]). The contact loop makes it inline before paying for the call:
+    /// it rejects the samples deep in the hole and those in the chamfer's mouth.
+    #[inline(always)]
+    pub fn surely_clear_at(&self, x: f64, y: f64, z: f64) -> bool {
+        let widening = self.chamfer_width_m + z * self.tan_alpha;
+        let margin = if self.chamfer_width_m > 0.0 && widening > 0.0 { 1e-12 - widening } else { 0.0 };
+        self.shape.surely_inside([x, y], margin)
+    }
+
     /// Whether `(x, y)` is surely inside the hole's cross-section at least `margin_m` from its
     /// wall (the broad phase's set-up).
     pub fn surely_clear_by(&self, p: [f64; 2], margin_m: f64) -> bool {
@@ -273,6 +286,34 @@ mod tests {
             }
             last = Some(p);
         }
+    }
+
+    #[test]
+    fn surely_clear_at_never_hides_a_penetration() {
+        let round = hole();
+        let square = Hole::new(
+            Section::RoundedRect(crate::shape::RoundedRect {
+                half_m: [0.01255; 2],
+                corner_radii_m: [0.01255, 5e-5, 5e-5, 5e-5],
+            }),
+            0.004,
+            45f64.to_radians(),
+            0.05,
+            1e-4,
+        );
+        let mut clear = 0;
+        for h in [&round, &square] {
+            for i in -60..=60 {
+                for k in 1..=60 {
+                    let (x, y, z) = (i as f64 * 2.9e-4, i as f64 * 1.3e-4, -(k as f64) * 1.1e-4);
+                    if h.surely_clear_at(x, y, z) {
+                        clear += 1;
+                        assert!(h.penetration([x, y, z]).is_none(), "{x} {y} {z}");
+                    }
+                }
+            }
+        }
+        assert!(clear > 1000, "{clear}");
     }
 
     #[test]

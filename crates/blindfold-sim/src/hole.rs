@@ -196,19 +196,25 @@ impl Hole {
             let q = [s, z];
             let bottom = -self.thickness_m + r;
             let far = s.max(self.a[0]) + 1.0;
-            let candidates = [
-                (nearest_on_segment(q, self.a, [far, -r]), Feature::TopFace),
-                (nearest_on_segment(q, self.a, self.b), Feature::Chamfer),
-                (nearest_on_segment(q, self.b, [r, bottom]), Feature::Wall),
-                (nearest_on_segment(q, [r, bottom], [far, bottom]), Feature::Bottom),
-            ];
             let mut best = (f64::INFINITY, [0.0, 0.0], Feature::TopFace);
-            for (c, f) in candidates {
+            let consider = |best: &mut (f64, [f64; 2], Feature), c: [f64; 2], f: Feature| {
                 let d = [q[0] - c[0], q[1] - c[1]];
                 let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
                 if dist < best.0 {
-                    best = (dist, d, f);
+                    *best = (dist, d, f);
                 }
+            };
+            consider(&mut best, nearest_on_segment(q, self.a, [far, -r]), Feature::TopFace);
+            consider(&mut best, nearest_on_segment(q, self.a, self.b), Feature::Chamfer);
+            // The wall segment lies at s = r and the bottom ray at z = bottom, exactly, so their
+            // distances are at least |s - r| and |z - bottom|: skipped when that cannot beat the
+            // nearest so far (a hair of slack for the rounding of the square root), as a
+            // comparison they would lose.
+            if (s - r).abs() * (1.0 - 1e-12) < best.0 {
+                consider(&mut best, nearest_on_segment(q, self.b, [r, bottom]), Feature::Wall);
+            }
+            if (z - bottom).abs() * (1.0 - 1e-12) < best.0 {
+                consider(&mut best, nearest_on_segment(q, [r, bottom], [far, bottom]), Feature::Bottom);
             }
             let (dist, d, f) = best;
             if dist >= r {

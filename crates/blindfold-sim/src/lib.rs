@@ -49,18 +49,24 @@
 //!
 //! What campaigns pay is measured by [`replay`] (`benches/replay.rs`, `blindfold sim bench`):
 //! the motions of recorded Table 1 and random campaigns replayed through the cell. There a motion
-//! costs about a millisecond on average, dominated by the one-point contact steps, because the
+//! costs about 0.4 ms on average (about 2,400 motions per second on one core, `blindfold sim bench
+//! --passes 3`; median 75 us), dominated by the one-point contact steps, because the
 //! controller drives the peg into states where the equilibrium is hard: on the recorded set a
 //! sub-step takes 17 Newton iterations on average (half of them 5 or fewer), a motion about 200
-//! contact evaluations, and four fifths of those are spent in sub-steps whose first exact-law
-//! attempt fails and that go through the fallback or are halved (see [`equilibrium`]).
+//! contact evaluations (about 2 us each), and four fifths of those are spent in sub-steps whose
+//! first exact-law attempt fails and that go through the fallback or are halved (see
+//! [`equilibrium`]).
 //!
 //! An evaluation is kept cheap by the analytic distance fields and by broad phases that skip,
 //! without computing a distance, levels of samples above the block or clear of the wall, and
 //! chunks of eight samples (peg rings, the rim, the face, the hole's edge) whose position is
 //! surely clear of the wall or of the peg: in one-point contact only the chunks facing the
-//! touched wall are looked at. Every skip is conservative (a skipped sample would have been found
-//! clear by the exact test), so the readings do not depend on it, bit for bit.
+//! touched wall are looked at, tilted or not (a rotation's sideways motion of a sample is bounded
+//! by the horizontal block of `R - I`, second order in a tilt). Samples in the hole or in the
+//! chamfer's mouth are rejected inline before the penetration call, and the tangent stiffness is
+//! assembled from the evaluation's active contacts only when the solver needs it. Every skip is
+//! conservative (a skipped sample would have been found clear by the exact test), so the readings
+//! do not depend on it, bit for bit.
 //!
 //! ```
 //! use blindfold_core::{Geometry, TrialSetup, Workcell};

@@ -111,15 +111,26 @@ impl Memory {
     }
 }
 
-/// Contact wrench about the peg tip and its tangent stiffness.
+/// Contact wrench about the peg tip (its tangent stiffness is [`ContactModel::stiffness`] of the
+/// contacts the evaluation found).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Evaluation {
     pub force: Vector3<f64>,
     pub moment: Vector3<f64>,
-    /// d(-wrench)/d(twist), twist = (dt, dphi) about the tip.
-    pub stiffness: Matrix6<f64>,
     pub energy_j: f64,
-    pub active: usize,
+}
+
+/// What the tangent stiffness needs of one active contact, kept by [`ContactModel::evaluate`] so
+/// the stiffness is assembled only for the evaluations that need it (an accepted line-search
+/// trial, a rejected full step's lookahead), without evaluating the contacts again.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Active {
+    lever: Vector3<f64>,
+    normal: Vector3<f64>,
+    f_t: Vector3<f64>,
+    trial_n: f64,
+    cap_n: f64,
+    stick: bool,
 }
 
 /// Samples per chunk of the broad phase: a chunk test costs about as much as one sample's.
@@ -236,6 +247,20 @@ fn edge_chunks(edges: &[Vector3<f64>], peg: &Peg, tube_m: f64, grow_m: f64) -> V
     out
 }
 
+/// An upper bound of the spectral norm of `M`, the horizontal (x, y) block of `R - I`: how far
+/// `R` can move a horizontal vector within the horizontal plane, per unit length. It is second
+/// order in a tilt (1 - cos) and first order only in a turn about the vertical, so the broad
+/// phases stay tight on a tilted peg, where `|R - I|` (first order in the tilt) would open every
+/// chunk near the wall. A hair above the exact value so rounding cannot make it optimistic.
+#[inline]
+fn horizontal_turn(r: &Matrix3<f64>) -> f64 {
+    let (a, b, c, d) = (r[(0, 0)] - 1.0, r[(0, 1)], r[(1, 0)], r[(1, 1)] - 1.0);
+    let f2 = a * a + b * b + c * c + d * d;
+    let det = a * d - b * c;
+    let s2 = 0.5 * (f2 + (f2 * f2 - 4.0 * det * det).max(0.0).sqrt());
+    s2.sqrt() * (1.0 + 1e-9) + 1e-15
+}
+
 /// The geometry and contact law of one peg/hole pair.
 #[derive(Debug)]
 pub(crate) struct ContactModel {
@@ -346,11 +371,12 @@ impl ContactModel {
         let r_prev = prev.rotation();
         // Per level (rim, ring, face): skip it whole if it is above the block, or if it lies
         // inside the hole clear of the wall: every sample q of a level at height h sits at
-        // p = c + (R - I) q_xy + q_xy with c the level's centre, and the peg's 2-D distance is
-        // 1-Lipschitz, so s_peg(p) <= |c_xy| + |R - I| r_bound; the hole is the peg grown by the
+        // p_xy = c_xy + q_xy + M q_xy with c the level's centre and M the horizontal block of
+        // R - I (q_xy is horizontal: the height is in c), and the peg's 2-D distance is
+        // 1-Lipschitz, so s_peg(p) <= |c_xy| + |M| r_bound; the hole is the peg grown by the
         // half clearance, so below that no sample can touch.
         let tilt = (r[(2, 0)] * r[(2, 0)] + r[(2, 1)] * r[(2, 1)]).sqrt();
-        let turn = 2.0 * (0.5 * pose.q.angle()).sin();
+        let turn = horizontal_turn(&r);
         for (&(_, _, h), &(c0, c1)) in self.peg.levels.iter().zip(&self.level_chunks) {
             let centre = t + r.column(2) * h;
             if centre.z - self.bound_r * tilt >= 0.0 {
@@ -376,8 +402,9 @@ impl ContactModel {
                         continue;
                     }
                     let p = t + r * qv;
-                    // Nine samples in ten are here, inside the hole clear of the wall.
-                    if self.hole.surely_clear(p.x, p.y) {
+                    // Nine samples in ten are here, inside the hole clear of the wall or, in the
+                    // chamfer's mouth, clear of the chamfer.
+                    if self.hole.surely_clear_at(p.x, p.y, p.z) {
                         continue;
                     }
                     let Some(pen) = self.hole.penetration([p.x, p.y, p.z]) else { continue };
@@ -412,10 +439,16 @@ impl ContactModel {
         if lowest > self.hole.wall_edge_centre()[1] + radius {
             return;
         }
+        // An edge point e sits in the peg frame at q_xy = (e - t)_xy + M^T (e - t)_xy + a dz, with
+        // a = (r20, r21) and dz = e_z - t_z the same for the whole ring: the peg's axis at the
+        // ring's height is at t_xy - a dz, exactly; only M^T (e - t)_xy is bounded.
+        let dz = self.hole.wall_edge_centre()[1] - t.z;
+        let (ax, ay) = (t.x - r[(2, 0)] * dz, t.y - r[(2, 1)] * dz);
         for chunk in &self.edge_chunks {
-            let err = turn * ((chunk.centre - t).norm() + chunk.radius_m);
+            let (cx, cy) = (chunk.centre.x - t.x, chunk.centre.y - t.y);
+            let err = turn * ((cx * cx + cy * cy).sqrt() + chunk.radius_m);
             let clear = chunk.safe.iter().any(|&[ox, oy, rho]| {
-                let (dx, dy, m) = (t.x - ox, t.y - oy, rho - err);
+                let (dx, dy, m) = (ax - ox, ay - oy, rho - err);
                 m > 0.0 && dx * dx + dy * dy < m * m
             });
             if clear {
@@ -455,38 +488,46 @@ impl ContactModel {
         }
     }
 
-    /// Contact wrench about the tip, tangent stiffness and energy at `pose` (see
-    /// [`ContactModel::for_each`] for `implicit`; the energy is only meaningful without it).
-    /// Without `with_stiffness` the stiffness is left zero: a line-search trial that is rejected
-    /// needs only the wrench and energy, and the stiffness is a third of an evaluation's work.
+    /// Contact wrench about the tip and energy at `pose` (see [`ContactModel::for_each`] for
+    /// `implicit`; the energy is only meaningful without it); the active contacts go to `actives`
+    /// (cleared first; a buffer the caller reuses, so the hot path does not allocate), for
+    /// [`ContactModel::stiffness`].
     pub fn evaluate(
         &self,
         pose: &BodyPose,
         prev: &BodyPose,
         memory: &Memory,
         implicit: bool,
-        with_stiffness: bool,
+        actives: &mut Vec<Active>,
     ) -> Evaluation {
-        let mut ev = Evaluation {
-            force: Vector3::zeros(),
-            moment: Vector3::zeros(),
-            stiffness: Matrix6::zeros(),
-            energy_j: 0.0,
-            active: 0,
-        };
-        let kt = self.kt;
-        let k = self.k;
-        let mu_k = self.mu * k;
+        let mut ev = Evaluation { force: Vector3::zeros(), moment: Vector3::zeros(), energy_j: 0.0 };
+        actives.clear();
         self.for_each(pose, prev, memory, implicit, |s| {
             let f = s.force();
             let lever = s.point - pose.t;
             ev.force += f;
             ev.moment += lever.cross(&f);
             ev.energy_j += s.energy_j;
-            ev.active += 1;
-            if !with_stiffness {
-                return;
-            }
+            actives.push(Active {
+                lever,
+                normal: s.normal,
+                f_t: s.f_t,
+                trial_n: s.trial_n,
+                cap_n: s.cap_n,
+                stick: s.stick,
+            });
+        });
+        ev
+    }
+
+    /// The contacts' tangent stiffness, d(-wrench)/d(twist) with twist = (dt, dphi) about the
+    /// tip, from the `actives` of an evaluation with the same `implicit`.
+    pub fn stiffness(&self, actives: &[Active], implicit: bool) -> Matrix6<f64> {
+        let kt = self.kt;
+        let k = self.k;
+        let mu_k = self.mu * k;
+        let mut out = Matrix6::zeros();
+        for s in actives {
             let n = s.normal;
             let nn = n * n.transpose();
             // Tangent K_p = -df/dp (the depth falls as the point moves along n): the normal
@@ -503,9 +544,9 @@ impl ContactModel {
             } else {
                 nn * k
             };
-            add_point_stiffness(&mut ev.stiffness, &kp, &lever);
-        });
-        ev
+            add_point_stiffness(&mut out, &kp, &s.lever);
+        }
+        out
     }
 
     /// Writes into `next` the friction state of the converged `pose` (sliding anchors are dragged,

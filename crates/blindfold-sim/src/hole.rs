@@ -126,6 +126,19 @@ impl Hole {
         self.shape.surely_inside([x, y], 0.0)
     }
 
+    /// Whether a point at `(x, y, z)` (hole frame, m, `z < 0`) is surely in the hole's free space
+    /// at its height, so [`Hole::penetration`] would return `None`: inside the cross-section
+    /// widened by the chamfer there (by more than a picometre, so rounding cannot make it
+    /// optimistic), or, below the chamfer, inside the cross-section itself (the test of
+    /// [`Hole::surely_clear`]). The contact loop makes it inline before paying for the call:
+    /// it rejects the samples deep in the hole and those in the chamfer's mouth.
+    #[inline(always)]
+    pub fn surely_clear_at(&self, x: f64, y: f64, z: f64) -> bool {
+        let widening = self.chamfer_width_m + z * self.tan_alpha;
+        let margin = if self.chamfer_width_m > 0.0 && widening > 0.0 { 1e-12 - widening } else { 0.0 };
+        self.shape.surely_inside([x, y], margin)
+    }
+
     /// Whether `(x, y)` is surely inside the hole's cross-section at least `margin_m` from its
     /// wall (the broad phase's set-up).
     pub fn surely_clear_by(&self, p: [f64; 2], margin_m: f64) -> bool {
@@ -183,19 +196,25 @@ impl Hole {
             let q = [s, z];
             let bottom = -self.thickness_m + r;
             let far = s.max(self.a[0]) + 1.0;
-            let candidates = [
-                (nearest_on_segment(q, self.a, [far, -r]), Feature::TopFace),
-                (nearest_on_segment(q, self.a, self.b), Feature::Chamfer),
-                (nearest_on_segment(q, self.b, [r, bottom]), Feature::Wall),
-                (nearest_on_segment(q, [r, bottom], [far, bottom]), Feature::Bottom),
-            ];
             let mut best = (f64::INFINITY, [0.0, 0.0], Feature::TopFace);
-            for (c, f) in candidates {
+            let consider = |best: &mut (f64, [f64; 2], Feature), c: [f64; 2], f: Feature| {
                 let d = [q[0] - c[0], q[1] - c[1]];
                 let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
                 if dist < best.0 {
-                    best = (dist, d, f);
+                    *best = (dist, d, f);
                 }
+            };
+            consider(&mut best, nearest_on_segment(q, self.a, [far, -r]), Feature::TopFace);
+            consider(&mut best, nearest_on_segment(q, self.a, self.b), Feature::Chamfer);
+            // The wall segment lies at s = r and the bottom ray at z = bottom, exactly, so their
+            // distances are at least |s - r| and |z - bottom|: skipped when that cannot beat the
+            // nearest so far (a hair of slack for the rounding of the square root), as a
+            // comparison they would lose.
+            if (s - r).abs() * (1.0 - 1e-12) < best.0 {
+                consider(&mut best, nearest_on_segment(q, self.b, [r, bottom]), Feature::Wall);
+            }
+            if (z - bottom).abs() * (1.0 - 1e-12) < best.0 {
+                consider(&mut best, nearest_on_segment(q, [r, bottom], [far, bottom]), Feature::Bottom);
             }
             let (dist, d, f) = best;
             if dist >= r {
@@ -273,6 +292,34 @@ mod tests {
             }
             last = Some(p);
         }
+    }
+
+    #[test]
+    fn surely_clear_at_never_hides_a_penetration() {
+        let round = hole();
+        let square = Hole::new(
+            Section::RoundedRect(crate::shape::RoundedRect {
+                half_m: [0.01255; 2],
+                corner_radii_m: [0.01255, 5e-5, 5e-5, 5e-5],
+            }),
+            0.004,
+            45f64.to_radians(),
+            0.05,
+            1e-4,
+        );
+        let mut clear = 0;
+        for h in [&round, &square] {
+            for i in -60..=60 {
+                for k in 1..=60 {
+                    let (x, y, z) = (i as f64 * 2.9e-4, i as f64 * 1.3e-4, -(k as f64) * 1.1e-4);
+                    if h.surely_clear_at(x, y, z) {
+                        clear += 1;
+                        assert!(h.penetration([x, y, z]).is_none(), "{x} {y} {z}");
+                    }
+                }
+            }
+        }
+        assert!(clear > 1000, "{clear}");
     }
 
     #[test]

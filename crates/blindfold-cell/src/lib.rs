@@ -18,7 +18,8 @@
 
 use blindfold_core::safety::{Guarded, Rearm, SafetyLimits, guard};
 use blindfold_core::{
-    CellError, ForceSensor, PoseIncrement, Robot, SensorSpec, TrialSetup, Workcell, Wrench, sensor::SensorMismatch,
+    CellError, ForceSensor, LinkStats, PoseIncrement, Robot, SensorSpec, TrialSetup, Workcell, Wrench,
+    sensor::SensorMismatch,
 };
 use blindfold_netft::{NetFtError, NetFtSensor, NetFtSettings};
 use blindfold_rsi::{RsiError, RsiRobot, RsiSettings};
@@ -155,5 +156,14 @@ impl Workcell for NetworkCell {
         self.robot.return_to_start()?;
         self.sensor.bias()?;
         Ok(())
+    }
+    fn link_stats(&self) -> Option<LinkStats> {
+        let s = self.robot.stats();
+        Some(LinkStats {
+            cycles: s.cycles,
+            missed_cycles: s.robot_late,
+            late_replies: s.own_late,
+            resent_corrections: s.resent_corrections,
+        })
     }
 }

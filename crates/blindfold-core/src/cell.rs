@@ -366,6 +366,37 @@ pub trait Workcell: Robot + ForceSensor {
     fn ground_truth(&self) -> Option<GroundTruth> {
         None
     }
+
+    /// The real-time link's counters since the cell was opened, if it has one (a cell streamed
+    /// over RSI does; the simulator does not). A campaign records their change per insertion.
+    fn link_stats(&self) -> Option<LinkStats> {
+        None
+    }
+}
+
+/// Counters of a real-time robot link: how well the host kept the robot's cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct LinkStats {
+    /// Robot cycles served.
+    pub cycles: u64,
+    /// Cycles whose reply missed the robot's deadline (the robot's own late count).
+    pub missed_cycles: u64,
+    /// Replies the host itself took longer than a cycle to send (it was descheduled).
+    pub late_replies: u64,
+    /// Corrections sent again because the robot did not execute them (a missed cycle).
+    pub resent_corrections: u64,
+}
+
+impl LinkStats {
+    /// The counts from `earlier` to `self` (counters only grow; a reset reads as zero).
+    pub fn since(&self, earlier: &LinkStats) -> LinkStats {
+        LinkStats {
+            cycles: self.cycles.saturating_sub(earlier.cycles),
+            missed_cycles: self.missed_cycles.saturating_sub(earlier.missed_cycles),
+            late_replies: self.late_replies.saturating_sub(earlier.late_replies),
+            resent_corrections: self.resent_corrections.saturating_sub(earlier.resent_corrections),
+        }
+    }
 }
 
 /// Joins a separate robot and sensor into one cell, as on real hardware where they are different
@@ -397,6 +428,9 @@ impl<T: Workcell + ?Sized> Workcell for Box<T> {
     fn ground_truth(&self) -> Option<GroundTruth> {
         (**self).ground_truth()
     }
+    fn link_stats(&self) -> Option<LinkStats> {
+        (**self).link_stats()
+    }
 }
 
 impl<T: Workcell + ?Sized> Workcell for &mut T {
@@ -405,6 +439,9 @@ impl<T: Workcell + ?Sized> Workcell for &mut T {
     }
     fn ground_truth(&self) -> Option<GroundTruth> {
         (**self).ground_truth()
+    }
+    fn link_stats(&self) -> Option<LinkStats> {
+        (**self).link_stats()
     }
 }
 

@@ -52,7 +52,9 @@ pub mod safety;
 pub mod sensor;
 pub mod wrench;
 
-pub use cell::{CellError, ContactState, FaultKind, ForceSensor, GroundTruth, Robot, SplitCell, TrialSetup, Workcell};
+pub use cell::{
+    CellError, ContactState, FaultKind, ForceSensor, GroundTruth, LinkStats, Robot, SplitCell, TrialSetup, Workcell,
+};
 pub use geometry::Geometry;
 pub use motion::{Axis, InvalidStepSizes, PoseIncrement, PrimitiveMotion, Sign, StepSizes};
 pub use sensor::SensorSpec;

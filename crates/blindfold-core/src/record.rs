@@ -1,7 +1,7 @@
 //! What a run leaves behind: per-step traces, per-insertion records and whole campaigns. The
 //! controller writes these, the reports read them; the JSON keys are part of the user interface.
 
-use crate::cell::{CellError, FaultKind, GroundTruth};
+use crate::cell::{CellError, FaultKind, GroundTruth, LinkStats};
 use crate::geometry::Geometry;
 use crate::motion::PrimitiveMotion;
 use crate::wrench::Wrench;
@@ -258,6 +258,10 @@ pub struct InsertionRecord {
     pub outcome: Outcome,
     /// Ground truth from a simulator at the end of the insertion (absent on real cells).
     pub ground_truth: Option<GroundTruth>,
+    /// How the real-time robot link kept the robot's cycle during this insertion (missed
+    /// cycles, late replies); absent on a cell without one (the simulator).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkStats>,
     /// Every control step.
     pub trace: Vec<TraceStep>,
     /// How the insertion was run: present on the record `blindfold insert --json` writes; inside

@@ -17,7 +17,7 @@
 //! Both refuse with an error; neither clamps, because a silently clipped motion would make the
 //! controller learn from a motion it did not make.
 
-use crate::cell::{CellError, FaultKind, ForceSensor, GroundTruth, Robot, TrialSetup, Workcell};
+use crate::cell::{CellError, FaultKind, ForceSensor, GroundTruth, LinkStats, Robot, TrialSetup, Workcell};
 use crate::motion::PoseIncrement;
 use crate::sensor::SensorSpec;
 use crate::wrench::Wrench;
@@ -181,6 +181,9 @@ impl<C: Workcell> Workcell for ForceLimit<C> {
     fn ground_truth(&self) -> Option<GroundTruth> {
         self.inner.ground_truth()
     }
+    fn link_stats(&self) -> Option<LinkStats> {
+        self.inner.link_stats()
+    }
 }
 
 /// Bounds on the motions a robot may be commanded (see the module docs).
@@ -301,6 +304,9 @@ impl<C: Workcell> Workcell for MotionLimit<C> {
     fn ground_truth(&self) -> Option<GroundTruth> {
         self.inner.ground_truth()
     }
+    fn link_stats(&self) -> Option<LinkStats> {
+        self.inner.link_stats()
+    }
 }
 
 /// When a [`FaultLatch`] may move again after it halted.
@@ -398,6 +404,9 @@ impl<C: Workcell> Workcell for FaultLatch<C> {
     }
     fn ground_truth(&self) -> Option<GroundTruth> {
         self.inner.ground_truth()
+    }
+    fn link_stats(&self) -> Option<LinkStats> {
+        self.inner.link_stats()
     }
 }
 

@@ -68,18 +68,50 @@ fn quantile(sorted: &[Duration], q: f64) -> Duration {
 ///
 /// # Errors
 /// Socket or configuration errors.
+///
+/// `hogs` threads spin on the CPU meanwhile (a loaded host: a build, another process), and the
+/// streamer runs under SCHED_FIFO at `rt_priority` if given, so the two can be compared.
 pub fn run_latency_bench(
     cycles: u64,
     cycle: Duration,
     max_late: u64,
+    hogs: usize,
+    rt_priority: Option<u8>,
 ) -> Result<LatencyBenchReport, Box<dyn std::error::Error + Send + Sync>> {
     let s = RsiSettings {
         listen: "127.0.0.1:0".parse()?,
         cycle,
         watchdog: (cycle * 50).max(Duration::from_millis(100)),
         move_timeout_margin: Duration::from_secs(2),
+        rt_priority,
         ..RsiSettings::default()
     };
+    let spin = Arc::new(AtomicBool::new(true));
+    let hog_threads: Vec<_> = (0..hogs)
+        .map(|_| {
+            let spin = Arc::clone(&spin);
+            std::thread::spawn(move || {
+                let mut x = 0u64;
+                while spin.load(Ordering::Relaxed) {
+                    x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                }
+            })
+        })
+        .collect();
+    let result = bench_under_load(s, cycles, cycle, max_late);
+    spin.store(false, Ordering::Relaxed);
+    for h in hog_threads {
+        let _ = h.join();
+    }
+    result
+}
+
+fn bench_under_load(
+    s: RsiSettings,
+    cycles: u64,
+    cycle: Duration,
+    max_late: u64,
+) -> Result<LatencyBenchReport, Box<dyn std::error::Error + Send + Sync>> {
     let robot = RsiRobot::start(s.check()?)?;
     let mut es = RobotEmulatorSettings::new(robot.local_addr());
     es.cycle = cycle;

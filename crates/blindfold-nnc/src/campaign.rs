@@ -426,9 +426,11 @@ pub fn run_campaign<C: Workcell>(
         cell.begin_trial(&setup).map_err(|source| CampaignError::Setup { index: plan.index, source })?;
         let meta =
             InsertionMeta { index: plan.index, geometry: plan.geometry, learning: plan.learning, seed: setup.seed };
+        let link_before = cell.link_stats();
         let run = controller.insert(cell, &mut kb, &meta)?;
         record.learned.extend(run.learned.iter().cloned());
         let mut insertion = run.into_record(plan.offset_mm, plan.offset_deg, cell.ground_truth());
+        insertion.link = cell.link_stats().map(|after| after.since(&link_before.unwrap_or_default()));
         if deterministic {
             // Also in the records saved along the way: no clock reading reaches a file.
             insertion.strip_timings();

@@ -129,6 +129,7 @@ impl InsertionRun {
             success,
             outcome: self.outcome,
             ground_truth,
+            link: None,
             trace: self.trace,
             run: None,
         }

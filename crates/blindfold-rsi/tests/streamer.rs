@@ -186,3 +186,27 @@ fn non_finite_motion_is_refused_before_streaming() {
     let e = robot.move_relative(&PoseIncrement { dy_m: f64::INFINITY, ..PoseIncrement::ZERO }).unwrap_err();
     assert!(matches!(e, CellError::InvalidMotion { .. }), "{e}");
 }
+
+#[test]
+fn a_real_time_priority_is_taken_or_refused_with_what_to_change() {
+    for p in [0u8, 100] {
+        let s = RsiSettings { rt_priority: Some(p), ..settings() };
+        assert!(matches!(s.check(), Err(blindfold_rsi::ConfigError::Priority(q)) if q == p));
+    }
+    let s = RsiSettings { rt_priority: Some(10), ..settings() };
+    match RsiRobot::start(s.check().unwrap()) {
+        // Allowed here: the streamer serves as usual.
+        Ok(mut robot) => {
+            let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+            let mut fake = FakeRobot::start(sock, robot.local_addr(), 1000, Duration::from_millis(1));
+            robot.wait_connected(Duration::from_secs(5)).unwrap();
+            robot.move_relative(&PoseIncrement { dz_m: -0.1e-3, ..PoseIncrement::ZERO }).unwrap();
+            fake.stop();
+        }
+        // Not allowed: an error of start that says what to change, not a silent downgrade.
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(matches!(e, blindfold_rsi::RsiError::RealTime(_)) && msg.contains("CAP_SYS_NICE"), "{msg}");
+        }
+    }
+}

@@ -71,6 +71,10 @@ fn emulate_and_insert_over_rsi_and_netft() {
     let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(record["success"], serde_json::Value::Bool(true), "{record}");
     assert!(record["ground_truth"].is_null(), "a real cell knows no ground truth");
+    // The link's counters are in the record: every motion took at least one robot cycle.
+    let cycles = record["link"]["cycles"].as_u64().unwrap_or_else(|| panic!("no link counters: {record}"));
+    assert!(cycles >= record["total_motions"].as_u64().unwrap(), "{record}");
+    assert!(record["link"]["missed_cycles"].is_u64(), "{record}");
 }
 
 #[test]

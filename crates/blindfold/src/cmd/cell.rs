@@ -131,6 +131,15 @@ pub struct RsiCellArgs {
     /// value].
     #[arg(long, value_name = "NM")]
     pub netft_range_nm: Option<f64>,
+    /// Run the RSI streamer thread under SCHED_FIFO at this priority (1-99; 80 is usual), so a
+    /// loaded PC does not miss the robot's cycles. Needs CAP_SYS_NICE or an rtprio limit; refused
+    /// with a message where the system does not allow it.
+    #[arg(long, value_name = "N")]
+    pub rt_priority: Option<u8>,
+    /// Lock the process's memory (mlockall), so a page fault cannot stall the streamer. Needs
+    /// CAP_IPC_LOCK or a memlock limit.
+    #[arg(long)]
+    pub lock_memory: bool,
     /// The sensor is faulted when no sample, or no new `ft_sequence`, arrived for this long, ms.
     #[arg(long, default_value_t = 100)]
     pub netft_stale_ms: u64,
@@ -188,8 +197,12 @@ fn open_network_cell(
         max_deg_per_cycle: a.rsi_max_deg_per_cycle,
         watchdog: Duration::from_millis(a.rsi_watchdog_ms),
         connect_timeout,
+        rt_priority: a.rt_priority,
         ..RsiSettings::default()
     };
+    if a.lock_memory {
+        blindfold_rsi::realtime::lock_memory().map_err(|why| anyhow::anyhow!("--lock-memory: {why}"))?;
+    }
     let calibration = match &a.netft_calibration {
         Some(s) => CalibrationSource::Fixed(netft_calibration(s)?),
         None => CalibrationSource::Query(

@@ -91,6 +91,13 @@ pub struct EmulateArgs {
     /// simulator); prints p50, p99, max and missed cycles. Use with `--cycles` and `--cycle-ms`.
     #[arg(long)]
     pub bench_latency: bool,
+    /// With `--bench-latency`: this many threads spin on the CPU meanwhile (a loaded host).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub hogs: usize,
+    /// With `--bench-latency`: run the PC's streamer under SCHED_FIFO at this priority (1-99), to
+    /// compare with an ordinary thread under the same load.
+    #[arg(long, value_name = "N")]
+    pub rt_priority: Option<u8>,
 }
 
 fn parse_offset(s: &str) -> anyhow::Result<[f64; 3]> {
@@ -233,8 +240,16 @@ fn bench(args: &EmulateArgs) -> anyhow::Result<()> {
     let cycles = args.cycles.unwrap_or(15_000);
     let c = cycle(args.cycle_ms)?;
     eprintln!("clocking {cycles} RSI cycles of {:?} over 127.0.0.1 ...", c);
-    let r = blindfold_emulate::bench::run_latency_bench(cycles, c, args.max_late.max(cycles))
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if args.hogs > 0 || args.rt_priority.is_some() {
+        eprintln!(
+            "with {} CPU-hog thread(s); streamer {}",
+            args.hogs,
+            args.rt_priority.map_or("an ordinary thread".to_string(), |p| format!("under SCHED_FIFO priority {p}"))
+        );
+    }
+    let r =
+        blindfold_emulate::bench::run_latency_bench(cycles, c, args.max_late.max(cycles), args.hogs, args.rt_priority)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     println!("cycles            {}", r.cycles);
     println!("cycle             {:.3} ms", c.as_secs_f64() * 1e3);

@@ -90,8 +90,16 @@ pub fn run(args: InsertArgs) -> anyhow::Result<()> {
         seed: args.seed,
     };
     let info = super::run_info(&cfg, &args.cell, args.pkb.as_deref(), args.deterministic)?;
+    let link_before = cell.link_stats();
     let run = Controller::new(cfg).insert(&mut cell, &mut knowledge, &meta)?;
     let mut record = run.into_record([dx, dy], drz, cell.ground_truth());
+    record.link = cell.link_stats().map(|after| after.since(&link_before.unwrap_or_default()));
+    if let Some(l) = &record.link {
+        eprintln!(
+            "robot link: {} cycles, {} missed (replies after the robot's deadline), {} late replies, {} corrections resent",
+            l.cycles, l.missed_cycles, l.late_replies, l.resent_corrections
+        );
+    }
     record.run = Some(info.clone());
     if args.deterministic {
         record.strip_timings();

@@ -2,8 +2,10 @@
 //! IPO_FAST) validated by [`RsiSettings::check`] into [`RsiConfig`], the only type the streamer
 //! accepts.
 
+use crate::clock::{Clock, SystemClock};
 use crate::error::ConfigError;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::sync::Arc;
 use std::time::Duration;
 
 /// Unvalidated RSI settings.
@@ -69,16 +71,31 @@ impl Default for RsiSettings {
 /// size of a reply.
 pub const MAX_LIMIT_PER_CYCLE: f64 = 10.0;
 
-/// Validated RSI settings.
-#[derive(Debug, Clone, PartialEq)]
+/// Validated RSI settings, and the clock the streamer reads.
+#[derive(Debug, Clone)]
 pub struct RsiConfig {
     pub(crate) s: RsiSettings,
+    pub(crate) clock: Arc<dyn Clock>,
+}
+
+impl PartialEq for RsiConfig {
+    /// The settings; the clock is not a setting.
+    fn eq(&self, other: &Self) -> bool {
+        self.s == other.s
+    }
 }
 
 impl RsiConfig {
     /// The settings it was built from.
     pub fn settings(&self) -> &RsiSettings {
         &self.s
+    }
+
+    /// The same settings with another clock for the streamer and its connection (the watchdog,
+    /// receive times, reply latencies): a [`crate::clock::ManualClock`] in tests.
+    pub fn with_clock(mut self, clock: Arc<dyn Clock>) -> Self {
+        self.clock = clock;
+        self
     }
 }
 
@@ -123,7 +140,7 @@ impl RsiSettings {
                 return Err(ConfigError::Priority(p));
             }
         }
-        Ok(RsiConfig { s: self })
+        Ok(RsiConfig { s: self, clock: Arc::new(SystemClock) })
     }
 }
 

@@ -5,9 +5,11 @@
 //! obeyed; the rest are counted by the caller and ignored. The receive buffer and the reply writer
 //! are owned here and reused: receiving and replying never allocate.
 
+use crate::clock::{Clock, SystemClock};
 use crate::frame::{Cartesian, FrameError, MAX_FRAME_LEN, ReplyWriter, RobotFrame};
 use std::io;
 use std::net::{IpAddr, SocketAddr, UdpSocket};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// What one receive produced.
@@ -34,6 +36,7 @@ pub struct RsiConnection {
     // silently truncated to a valid-looking length.
     buf: Box<[u8; MAX_FRAME_LEN + 1]>,
     writer: ReplyWriter,
+    clock: Arc<dyn Clock>,
 }
 
 impl RsiConnection {
@@ -56,7 +59,14 @@ impl RsiConnection {
             robot_port,
             buf: Box::new([0; MAX_FRAME_LEN + 1]),
             writer: ReplyWriter::new(),
+            clock: Arc::new(SystemClock),
         })
+    }
+
+    /// The same connection reading `clock` for the receive time of each frame.
+    pub fn with_clock(mut self, clock: Arc<dyn Clock>) -> Self {
+        self.clock = clock;
+        self
     }
 
     /// The bound address (useful with port 0).
@@ -81,7 +91,7 @@ impl RsiConnection {
             Err(e) if e.kind() == io::ErrorKind::ConnectionReset => return Ok(Received::TimedOut),
             Err(e) => return Err(e),
         };
-        let at = Instant::now();
+        let at = self.clock.now();
         if from.ip() != self.robot_ip || self.robot_port.is_some_and(|p| p != from.port()) {
             return Ok(Received::Foreign(from));
         }

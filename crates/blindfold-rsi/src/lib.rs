@@ -24,6 +24,7 @@
 //! [`plan::to_units`]; the small-angle mapping of rotations is documented in [`rotation`].
 #![deny(missing_docs)]
 
+pub mod clock;
 pub mod config;
 pub mod connection;
 pub mod error;

@@ -46,7 +46,8 @@ impl RsiRobot {
     /// Socket errors.
     pub fn start(cfg: RsiConfig) -> Result<RsiRobot, RsiError> {
         let s = cfg.settings();
-        let conn = RsiConnection::bind(s.listen, s.robot_ip, s.robot_port, streamer::tick(&cfg))?;
+        let conn = RsiConnection::bind(s.listen, s.robot_ip, s.robot_port, streamer::tick(&cfg))?
+            .with_clock(std::sync::Arc::clone(&cfg.clock));
         let local = conn.local_addr()?;
         let shared = Arc::new(Shared::new());
         let (sh, c) = (Arc::clone(&shared), cfg.clone());

@@ -135,7 +135,7 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
                 }
                 drop(st);
                 if let Some(t) = last_valid {
-                    let silent = t.elapsed();
+                    let silent = cfg.clock.now().saturating_duration_since(t);
                     if silent >= s.watchdog {
                         let silent_ms = u64::try_from(silent.as_millis()).unwrap_or(u64::MAX);
                         break Fault::RobotSilent { silent_ms };
@@ -192,7 +192,7 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
             units_to_cartesian(step)
         };
         let sent = conn.reply(from, &s.sentype, &korr, frame.ipoc);
-        let latency = t0.elapsed();
+        let latency = cfg.clock.now().saturating_duration_since(t0);
         let mut st = shared.lock();
         if let Err(e) = sent {
             drop(st);

@@ -210,3 +210,28 @@ fn a_real_time_priority_is_taken_or_refused_with_what_to_change() {
         }
     }
 }
+
+/// The watchdog reads the streamer's clock, not the wall: on a clock that stands still a silent
+/// robot never trips it, however long the test waits in real time; moved past the watchdog time,
+/// the next check trips it. No race with a loaded machine's scheduling either way.
+#[test]
+fn the_watchdog_trips_on_its_clock_not_on_the_wall() {
+    let clock = Arc::new(blindfold_rsi::clock::ManualClock::new());
+    let s = RsiSettings { watchdog: Duration::from_millis(40), ..settings() };
+    let cfg = s.check().unwrap().with_clock(Arc::clone(&clock) as Arc<dyn blindfold_rsi::clock::Clock>);
+    let robot = RsiRobot::start(cfg).unwrap();
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut fake = FakeRobot::start(sock, robot.local_addr(), 10, Duration::from_millis(1));
+    robot.wait_connected(Duration::from_secs(5)).unwrap();
+    fake.stop();
+    // Ten watchdog times of real silence: the clock has not moved, so the robot is not silent.
+    thread::sleep(Duration::from_millis(400));
+    assert!(robot.fault().is_none(), "{:?}", robot.fault());
+    clock.advance(Duration::from_millis(41));
+    let t0 = Instant::now();
+    while robot.fault().is_none() {
+        assert!(t0.elapsed() < Duration::from_secs(5), "the watchdog never tripped after the clock moved");
+        thread::sleep(Duration::from_millis(2));
+    }
+    assert!(matches!(robot.fault(), Some(Fault::RobotSilent { silent_ms }) if (41..1000).contains(&silent_ms)));
+}

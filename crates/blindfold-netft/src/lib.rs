@@ -12,7 +12,7 @@
 //!
 //! Safety first: a non-zero status word, a sensor whose `ft_sequence` stops advancing and a
 //! stream that stops arriving all latch a fault, so `read_wrench` fails from then on and the
-//! controller stops ([`blindfold_core::CellError::Fault`] or `Timeout`). Malformed datagrams are
+//! controller stops ([`blindfold_core::CellError::SensorFault`] or `SensorStale`). Malformed datagrams are
 //! counted and dropped, never a panic.
 //!
 //! # Sign convention

@@ -67,6 +67,52 @@ pub(crate) fn value_half_range<'a>(patterns: impl Iterator<Item = &'a [f64; 6]>)
     [0.05, 0.1, 0.2, 0.3, 0.5].into_iter().find(|r| dev * 1.1 <= *r).unwrap_or(0.5)
 }
 
+/// Pixels of the figure's width outside the plotting area of a pattern-column chart: the margins
+/// (10 left, 24 right) and the value axis' label area (70).
+const CHART_FRAME_PX: f64 = 10.0 + 24.0 + 70.0;
+
+/// Where a group goes on the column axis: its slot's width in column units and whether its full
+/// label (with the count) is shown.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Slot {
+    pub width: f64,
+    pub full_label: bool,
+}
+
+/// Slot of each group: as wide as its columns, or as its label (`label_px`: full and short label
+/// widths in pixels) when that is wider, on a plot `plot_px` wide with `gap` units between groups
+/// and half a gap at each end. Widening one slot narrows every column, so the scale is found by
+/// iterating; the full label is dropped for the short one only when the full labels cannot all
+/// be given room while columns keep at least half of their even share of the width.
+pub(crate) fn group_slots(groups: &[ColumnGroup], label_px: &[(f64, f64)], plot_px: f64, gap: f64) -> Vec<Slot> {
+    let n_columns: f64 = groups.iter().map(|g| g.columns.len() as f64).sum();
+    let even_units = n_columns + gap * groups.len() as f64;
+    let layout = |full: bool| {
+        let mut units = even_units.max(1.0);
+        let mut slots = Vec::new();
+        for _ in 0..20 {
+            let ppu = plot_px / units;
+            slots = groups
+                .iter()
+                .zip(label_px)
+                .map(|(g, (l, s))| {
+                    let label = if full { *l } else { *s };
+                    // A little air either side of the label (0.3 of a column).
+                    Slot { width: (g.columns.len() as f64).max(label / ppu + 0.3), full_label: full }
+                })
+                .collect();
+            let next = (slots.iter().map(|s| s.width).sum::<f64>() + gap * groups.len() as f64).max(1.0);
+            if (next - units).abs() < 1e-6 {
+                break;
+            }
+            units = next;
+        }
+        (slots, units)
+    };
+    let (slots, units) = layout(true);
+    if units <= 2.0 * even_units.max(1.0) { slots } else { layout(false).0 }
+}
+
 /// Draws pattern columns with a title, a legend of the six components and axis labels; the
 /// value axis spans `0.5 ± half_range`.
 pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
@@ -86,15 +132,26 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
     draw_legend_row(&legend, &entries, 90, 14)?;
 
     const GAP: f64 = 0.6;
+    let label_size = if groups.len() > 14 { 11.0 } else { 15.0 };
+    let label_style = text(label_size).pos(Pos::new(HPos::Center, VPos::Center));
+    // Every column is one unit wide in every group; a group whose label is wider than its columns
+    // gets a wider slot with its columns centred in it, so the last group (often a single
+    // column) keeps its count instead of being cut to the short label at the plot's edge.
+    let plot_px = (body.dim_in_pixel().0 as f64 - CHART_FRAME_PX).max(1.0);
+    let label_px: Vec<(f64, f64)> = groups
+        .iter()
+        .map(|g| {
+            let w = |s: &str| body.estimate_text_size(s, &label_style).map(|(w, _)| w as f64).map_err(de);
+            Ok((w(&g.label)?, w(&g.short)?))
+        })
+        .collect::<Result<_, String>>()?;
+    let slots = group_slots(groups, &label_px, plot_px, GAP);
     let mut starts = Vec::new();
     let mut x = 0.0;
-    for g in groups {
-        let first = x;
-        for _ in &g.columns {
-            x += 1.0;
-        }
-        starts.push((first, x));
-        x += GAP;
+    for (g, slot) in groups.iter().zip(&slots) {
+        let first = x + (slot.width - g.columns.len() as f64) / 2.0;
+        starts.push((first, first + g.columns.len() as f64, x, x + slot.width));
+        x += slot.width + GAP;
     }
     let x_max = (x - GAP).max(1.0);
     let n_columns: usize = groups.iter().map(|g| g.columns.len()).sum();
@@ -138,7 +195,7 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
     const PAD: f64 = 0.1;
     const BAR: f64 = (1.0 - 2.0 * PAD) / 6.0;
     for (k, colour) in COMPONENT_COLOURS.iter().enumerate() {
-        let bars = groups.iter().zip(&starts).flat_map(|(g, (first, _))| {
+        let bars = groups.iter().zip(&starts).flat_map(|(g, (first, ..))| {
             g.columns.iter().enumerate().map(move |(j, (pattern, _))| {
                 let x0 = first + j as f64 + PAD + k as f64 * BAR;
                 let v = if pattern[k].is_finite() { pattern[k].clamp(lo, hi) } else { 0.5 };
@@ -149,20 +206,14 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
         chart.draw_series(bars).map_err(de)?;
     }
 
-    let px_per_column = body.dim_in_pixel().0 as f64 / (x_max + 0.6);
+    let px_per_column = plot_px / (x_max + 0.6);
     let caption_size = (px_per_column * 0.6).clamp(8.0, 14.0);
     let caption_style = text(caption_size).pos(Pos::new(HPos::Center, VPos::Center));
-    let label_size = if groups.len() > 14 { 11.0 } else { 15.0 };
-    let label_style = text(label_size).pos(Pos::new(HPos::Center, VPos::Center));
-    for (g, (first, end)) in groups.iter().zip(&starts) {
+    for ((g, (first, _, slot_start, slot_end)), slot) in groups.iter().zip(&starts).zip(&slots) {
         chart
             .draw_series(std::iter::once(Text::new(
-                if (g.label.len() as f64) * label_size * 0.62 < (end - first + GAP * 0.8) * px_per_column {
-                    g.label.clone()
-                } else {
-                    g.short.clone()
-                },
-                ((first + end) / 2.0, hi + 0.15 * r),
+                if slot.full_label { g.label.clone() } else { g.short.clone() },
+                ((slot_start + slot_end) / 2.0, hi + 0.15 * r),
                 label_style.clone(),
             )))
             .map_err(de)?;
@@ -171,8 +222,8 @@ pub(crate) fn draw_pattern_columns<DB: DrawingBackend>(
                 Text::new(caption.clone(), (first + j as f64 + 0.5, lo - 0.08 * r), caption_style.clone())
             }))
             .map_err(de)?;
-        if *end < x_max {
-            let sep = end + GAP / 2.0;
+        if *slot_end < x_max - 1e-9 {
+            let sep = slot_end + GAP / 2.0;
             chart
                 .draw_series(LineSeries::new([(sep, lo - 0.16 * r), (sep, hi + 0.28 * r)], GUIDE.stroke_width(1)))
                 .map_err(de)?;

@@ -455,3 +455,63 @@ fn learning_curves_mark_failed_insertions_only_when_one_failed() {
     assert!(texts(&svg).iter().any(|t| t == "failed"), "{:?}", texts(&svg));
     assert!(alert(&svg) >= 2, "the legend's mark and the insertion's");
 }
+
+/// `(x, y, font size, text)` of every SVG text element.
+fn placed_texts_xy(svg: &str) -> Vec<(f64, f64, f64, String)> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let num = |n: &roxmltree::Node, a: &str| n.attribute(a).and_then(|v| v.trim_end_matches("px").parse().ok());
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| {
+            (
+                num(&n, "x").unwrap_or(f64::NAN),
+                num(&n, "y").unwrap_or(f64::NAN),
+                num(&n, "font-size").unwrap_or(f64::NAN),
+                n.text().unwrap_or("").trim().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn every_learned_group_keeps_its_count_inside_the_plot_and_columns_share_one_width() {
+    // The paper's controller on Table 1 learns X+, X-, Y+ and a single Y- last: that one-column
+    // group at the right edge lost its count (and its label ran off the plot) before.
+    let record = sample_table1_campaign();
+    let svg = svg_doc(&render_figure(&record, Figure::LearnedPatterns, ImageFormat::Svg).unwrap());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    // The zero line spans the plotting area.
+    let zero = elements(&doc, "polyline")
+        .into_iter()
+        .find(|p| p.attribute("stroke") == Some("#1A1A1A") && p.attribute("points").is_some())
+        .expect("zero line");
+    let xs: Vec<f64> = zero
+        .attribute("points")
+        .unwrap()
+        .split_whitespace()
+        .map(|pt| pt.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let (left, right) = (xs.iter().copied().fold(f64::MAX, f64::min), xs.iter().copied().fold(f64::MIN, f64::max));
+    let placed = placed_texts_xy(&svg);
+    let mut groups = 0;
+    for m in PrimitiveMotion::ALL {
+        let n = record.learned.iter().filter(|p| p.motion == m).count();
+        if n == 0 {
+            continue;
+        }
+        groups += 1;
+        let label = format!("{} ({n})", m.name());
+        let (x, _, size, _) = placed.iter().find(|t| t.3 == label).unwrap_or_else(|| panic!("no label {label}"));
+        // Centred text; DejaVu Sans averages well under 0.65 em a character.
+        let half = 0.65 * size * label.chars().count() as f64 / 2.0;
+        assert!(x - half >= left && x + half <= right, "{label} at {x} ±{half} leaves the plot [{left}, {right}]");
+    }
+    assert!(groups >= 4, "the sample learns four motions");
+    let widths: BTreeSet<i64> = elements(&doc, "rect")
+        .iter()
+        .filter(|r| TRACE_COLOURS.iter().any(|c| r.attribute("fill") == Some(*c)))
+        .filter(|r| r.attribute("y").and_then(|y| y.parse::<f64>().ok()).is_some_and(|y| y > 60.0))
+        .map(|r| r.attribute("width").unwrap().parse::<f64>().unwrap().round() as i64)
+        .collect();
+    assert!(widths.len() <= 2, "bars of one width (±1 px of rounding): {widths:?}");
+}

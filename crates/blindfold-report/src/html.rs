@@ -57,6 +57,7 @@ dl.summary dt { font-weight: bold; } dl.summary dd { margin: 0; }
 nav ul { columns: 3; font-size: 0.9em; }
 .note { font-size: 0.85em; color: #444; }
 .pair { display: flex; gap: 1em; } .pair figure { flex: 1; margin: 0; }
+.stack figure { margin: 1em 0; } .stack figure img { width: 100%; }
 table.params { font-size: 0.8em; } table.params td { word-break: break-all; }
 ";
 
@@ -218,17 +219,19 @@ fn expertise_pair(record: &CampaignRecord, figures: &[FigureEntry]) -> Option<St
     let mut h = String::from(
         "<section id=\"expertise\">\n<h2>Expertise test: insertion 14 (learning on) and 15 (learning off) \
          (cf. Figs. 10 and 11)</h2>\n<p class=\"note\">Same offset; 15 runs on the PKB with learning inhibited \
-         (paper section 7.1).</p>\n<div class=\"pair\">\n",
+         (paper section 7.1).</p>\n<div class=\"stack\">\n",
     );
-    for f in [on, off] {
+    for (f, what) in [(on, "Insertion 14, learning on"), (off, "Insertion 15, learning off (PKB only)")] {
         let _ = writeln!(
             h,
-            "<figure><a href=\"#{}\"><img src=\"{}\" alt=\"{}\" width=\"{}\" height=\"{}\"></a></figure>",
+            "<figure><a href=\"#{}\"><img src=\"{}\" alt=\"{}\" width=\"{}\" height=\"{}\"></a>\
+             <figcaption>{}</figcaption></figure>",
             escape_html(&f.anchor),
             escape_html(&f.svg),
             escape_html(&f.title),
             crate::FIGURE_SIZE.0,
-            crate::FIGURE_SIZE.1
+            crate::FIGURE_SIZE.1,
+            escape_html(what)
         );
     }
     h.push_str("</div>\n</section>\n");

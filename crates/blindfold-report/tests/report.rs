@@ -274,6 +274,23 @@ fn a_full_table1_report_pairs_insertions_14_and_15() {
     let section = &html[html.find("id=\"expertise\"").unwrap()..];
     let section = &section[..section.find("</section>").unwrap()];
     assert!(section.contains("src=\"insertion-14.svg\"") && section.contains("src=\"insertion-15.svg\""));
+    // Each figure of the pair at the page's full width, one above the other: no flex row (which gave each half the
+    // width), and the images stretched to the column.
+    let style = &html[html.find("<style>").unwrap()..html.find("</style>").unwrap()];
+    let classes: Vec<&str> = section
+        .split("class=\"")
+        .skip(1)
+        .map(|c| c.split('"').next().unwrap())
+        .filter(|c| style.contains(&format!(".{c} ")))
+        .collect();
+    assert!(!classes.is_empty(), "the pair's layout is styled");
+    for c in &classes {
+        for rule in style.split('}').filter(|r| r.contains(&format!(".{c} ")) || r.contains(&format!(".{c}{{"))) {
+            assert!(!rule.contains("flex") && !rule.contains("grid") && !rule.contains("columns"), "{c}: {rule}");
+        }
+    }
+    assert!(classes.iter().any(|c| style.contains(&format!(".{c} figure img {{ width: 100%; }}"))), "{classes:?}");
+    assert_eq!(section.matches("<figure>").count(), 2);
     for r in references(&html) {
         match r.strip_prefix('#') {
             Some(anchor) => assert!(html.contains(&format!("id=\"{anchor}\"")), "dangling anchor {r}"),

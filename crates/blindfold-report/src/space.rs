@@ -6,6 +6,7 @@ use blindfold_core::motion::PrimitiveMotion;
 use blindfold_core::record::CampaignRecord;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// A linear projection of the 6-D pattern space onto two principal axes.
 #[derive(Debug, Clone, PartialEq)]
@@ -127,6 +128,75 @@ pub(crate) fn campaign_projection(record: &CampaignRecord) -> Projection {
     Projection::fit(&all)
 }
 
+/// An axis-aligned box in pixels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Box2 {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+}
+
+impl Box2 {
+    fn around(c: (i32, i32), r: f64) -> Box2 {
+        Box2 { x0: c.0 as f64 - r, y0: c.1 as f64 - r, x1: c.0 as f64 + r, y1: c.1 as f64 + r }
+    }
+
+    fn grown(self, d: f64) -> Box2 {
+        Box2 { x0: self.x0 - d, y0: self.y0 - d, x1: self.x1 + d, y1: self.y1 + d }
+    }
+
+    /// Area shared with `o` (0 when apart).
+    fn overlap(&self, o: &Box2) -> f64 {
+        let w = self.x1.min(o.x1) - self.x0.max(o.x0);
+        let h = self.y1.min(o.y1) - self.y0.max(o.y0);
+        if w > 0.0 && h > 0.0 { w * h } else { 0.0 }
+    }
+
+    fn inside(&self, o: &Box2) -> bool {
+        self.x0 >= o.x0 && self.y0 >= o.y0 && self.x1 <= o.x1 && self.y1 <= o.y1
+    }
+}
+
+/// Offset `(dx, dy)` of the top-left corner of a `size` label from its marker at `anchor`, and
+/// whether it is far enough to need a leader line: the first of the places around the marker
+/// (right, left, above, below, then the diagonals, then the same further out) whose box is inside
+/// `bounds` and overlaps no obstacle; when every place is taken, the one with the least overlap.
+pub(crate) fn place_label(anchor: (i32, i32), size: (f64, f64), obstacles: &[Box2], bounds: Box2) -> (f64, f64, bool) {
+    let (w, h) = size;
+    let (ax, ay) = (anchor.0 as f64, anchor.1 as f64);
+    let mut best = (11.0, -h / 2.0, false);
+    let mut best_cost = f64::INFINITY;
+    for ring in 0..8 {
+        let d = 11.0 + 14.0 * ring as f64;
+        let candidates = [
+            (d, -h / 2.0),
+            (-d - w, -h / 2.0),
+            (-w / 2.0, -d - h),
+            (-w / 2.0, d),
+            (d * 0.8, -d * 0.8 - h),
+            (-d * 0.8 - w, -d * 0.8 - h),
+            (d * 0.8, d * 0.8),
+            (-d * 0.8 - w, d * 0.8),
+        ];
+        for (dx, dy) in candidates {
+            let b = Box2 { x0: ax + dx, y0: ay + dy, x1: ax + dx + w, y1: ay + dy + h };
+            let mut cost: f64 = obstacles.iter().map(|o| b.overlap(o)).sum();
+            if !b.inside(&bounds) {
+                cost += 1e6;
+            }
+            if cost == 0.0 {
+                return (dx, dy, ring > 0);
+            }
+            if cost < best_cost {
+                best_cost = cost;
+                best = (dx, dy, ring > 0);
+            }
+        }
+    }
+    best
+}
+
 /// Draws the pattern-space scatter.
 pub(crate) fn draw_pattern_space<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -206,15 +276,38 @@ pub(crate) fn draw_pattern_space<DB: DrawingBackend>(
             .map_err(de)?;
     }
     chart.draw_series(pkb.iter().map(|(_, p)| Circle::new(*p, 8, INK.filled()))).map_err(de)?;
-    // Labels beside the prototypes; prototypes that project onto the same spot get their labels
-    // stacked instead of overprinted.
-    let mut placed: Vec<(i32, i32)> = Vec::new();
+    // Labels beside the prototypes, each where its box overlaps no other label, no marker and
+    // stays inside the plot: prototypes close together (or projected onto one spot) get their
+    // labels around them, further out with a leader line when the near places are taken.
+    let label_style = text(15.0).pos(Pos::new(HPos::Left, VPos::Top));
+    let plot = chart.plotting_area();
+    let (px_range, py_range) = plot.get_pixel_range();
+    let bounds =
+        Box2 { x0: px_range.start as f64, y0: py_range.start as f64, x1: px_range.end as f64, y1: py_range.end as f64 };
+    let mut obstacles: Vec<Box2> = pkb.iter().map(|(_, p)| Box2::around(plot.map_coordinate(p), 9.0)).collect();
+    obstacles.extend(learned.iter().map(|(_, p)| Box2::around(plot.map_coordinate(p), 5.0)));
     for (m, p) in &pkb {
-        let px = chart.plotting_area().map_coordinate(p);
-        let stacked = placed.iter().filter(|q| (q.0 - px.0).abs() < 30 && (q.1 - px.1).abs() < 14).count() as i32;
-        placed.push(px);
-        let label = EmptyElement::at(*p) + Text::new(m.name().to_string(), (11, -18 + 16 * stacked), text(15.0));
-        chart.draw_series(std::iter::once(label)).map_err(de)?;
+        let name = m.name().to_string();
+        let (w, h) = plot.estimate_text_size(&name, &label_style).map_err(de)?;
+        let anchor = plot.map_coordinate(p);
+        let (dx, dy, far) = place_label(anchor, (w as f64, h as f64), &obstacles, bounds);
+        let label_box = Box2 {
+            x0: anchor.0 as f64 + dx,
+            y0: anchor.1 as f64 + dy,
+            x1: anchor.0 as f64 + dx + w as f64,
+            y1: anchor.1 as f64 + dy + h as f64,
+        };
+        if far {
+            // A leader from the marker's edge to the label's nearest side.
+            let cx = (anchor.0 as f64).clamp(label_box.x0, label_box.x1);
+            let cy = (anchor.1 as f64).clamp(label_box.y0, label_box.y1);
+            let leader = EmptyElement::at(*p)
+                + PathElement::new(vec![(0, 0), ((cx - anchor.0 as f64) as i32, (cy - anchor.1 as f64) as i32)], GUIDE);
+            plot.draw(&leader).map_err(de)?;
+        }
+        obstacles.push(label_box.grown(2.0));
+        let label = EmptyElement::at(*p) + Text::new(name, (dx as i32, dy as i32), label_style.clone());
+        plot.draw(&label).map_err(de)?;
     }
     Ok(())
 }

@@ -532,3 +532,46 @@ fn every_learned_group_keeps_its_count_inside_the_plot_and_columns_share_one_wid
         .collect();
     assert!(widths.len() <= 2, "bars of one width (±1 px of rounding): {widths:?}");
 }
+
+#[test]
+fn pattern_space_labels_overlap_neither_each_other_nor_the_prototypes() {
+    // The shipped PKB has prototypes a few pixels apart (Y+ and Rx-, X+ and Ry+, X- and Ry-) and
+    // three on one spot (Z-, Rz+, Rz-): labels at a fixed offset were printed under a neighbour's
+    // marker or over each other.
+    let records = [sample_campaign(), blindfold_report::sample::sample_random_campaign(), sample_table1_campaign()];
+    for record in &records {
+        let svg = svg_doc(&render_figure(record, Figure::PatternSpace, ImageFormat::Svg).unwrap());
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let names: Vec<&str> = PrimitiveMotion::ALL.iter().map(|m| m.name()).collect();
+        // Top-left anchored text: the box is x..x+width, y..y+size; DejaVu Sans is at least
+        // half an em a character for these names.
+        let labels: Vec<(String, [f64; 4])> = placed_texts_xy(&svg)
+            .into_iter()
+            .filter(|t| names.contains(&t.3.as_str()))
+            .map(|(x, y, size, t)| {
+                let w = 0.5 * size * t.chars().count() as f64;
+                (t, [x, y, x + w, y + size])
+            })
+            .collect();
+        assert_eq!(labels.len(), 12, "{labels:?}");
+        let markers: Vec<[f64; 4]> = elements(&doc, "circle")
+            .iter()
+            .filter(|c| c.attribute("r") == Some("8"))
+            .map(|c| {
+                let (x, y): (f64, f64) =
+                    (c.attribute("cx").unwrap().parse().unwrap(), c.attribute("cy").unwrap().parse().unwrap());
+                [x - 8.0, y - 8.0, x + 8.0, y + 8.0]
+            })
+            .collect();
+        assert_eq!(markers.len(), 12);
+        let overlap = |a: &[f64; 4], b: &[f64; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+        for (i, (name, a)) in labels.iter().enumerate() {
+            for (other, b) in &labels[..i] {
+                assert!(!overlap(a, b), "{}: label {name} {a:?} overlaps label {other} {b:?}", record.protocol);
+            }
+            for m in &markers {
+                assert!(!overlap(a, m), "{}: label {name} {a:?} covers a prototype at {m:?}", record.protocol);
+            }
+        }
+    }
+}

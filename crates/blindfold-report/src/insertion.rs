@@ -108,13 +108,78 @@ fn value_range<'a>(series: impl Iterator<Item = &'a Vec<(f64, f64)>>) -> (f64, f
     (lo - pad, hi + pad)
 }
 
+/// How densely the steps of an insertion lie on the figure, and what is thinned because of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Density {
+    /// A trace marker every this many steps (1: at every step).
+    pub marker_stride: usize,
+    /// Steps per bin of the motion strips; 0 when every step gets its own bar.
+    pub bin: usize,
+}
+
+/// Fewest pixels a step needs for a bar and a marker of its own.
+const MIN_STEP_PX: f64 = 8.0;
+/// At most this many markers per trace on a dense figure (enough to tell the lines apart).
+const DENSE_MARKERS: usize = 30;
+/// Narrowest bin of the motion strips, pixels.
+const MIN_BIN_PX: f64 = 4.0;
+
+impl Density {
+    /// For `n_steps` steps on a plot `plot_px` pixels wide.
+    pub(crate) fn of(n_steps: usize, plot_px: f64) -> Density {
+        let px_per_step = plot_px / (n_steps as f64 + 1.6);
+        if px_per_step >= MIN_STEP_PX {
+            return Density { marker_stride: 1, bin: 0 };
+        }
+        Density {
+            marker_stride: (n_steps + 1).div_ceil(DENSE_MARKERS).max(1),
+            bin: (MIN_BIN_PX / px_per_step).ceil().max(1.0) as usize,
+        }
+    }
+
+    /// Whether the steps are too close for a bar and a marker each.
+    pub(crate) fn dense(&self) -> bool {
+        self.bin > 0
+    }
+}
+
+/// Runs of the motion panel on a dense figure: `(level, first step, last step)` for each motion,
+/// covering the bins of `bin` steps in which it was commanded, consecutive bins merged.
+pub(crate) fn motion_strips(ins: &InsertionRecord, bin: usize) -> Vec<(i32, usize, usize)> {
+    let bin = bin.max(1);
+    let mut strips: Vec<(i32, usize, usize)> = Vec::new();
+    for m in PrimitiveMotion::ALL {
+        let level = motion_level(m);
+        let mut bins: Vec<usize> = ins.trace.iter().filter(|s| s.motion == Some(m)).map(|s| s.step / bin).collect();
+        bins.dedup();
+        let mut run: Option<(usize, usize)> = None;
+        for b in bins {
+            run = match run {
+                Some((first, last)) if b == last + 1 => Some((first, b)),
+                Some((first, last)) => {
+                    strips.push((level, first * bin, last * bin + bin - 1));
+                    Some((b, b))
+                }
+                None => Some((b, b)),
+            };
+        }
+        if let Some((first, last)) = run {
+            strips.push((level, first * bin, last * bin + bin - 1));
+        }
+    }
+    strips
+}
+
 /// Draws the insertion figure.
 pub(crate) fn draw_insertion<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     ins: &InsertionRecord,
 ) -> Result<(), String> {
     let area = root.titled(&insertion_title(ins), text(19.0)).map_err(de)?;
-    let (head, body) = area.split_vertically(70);
+    let n_steps = ins.trace.last().map_or(1, |s| s.step + 1).max(1);
+    // The plot spans the width less the margins (10, 24) and the value labels (70).
+    let density = Density::of(n_steps, (area.dim_in_pixel().0 as f64 - 104.0).max(1.0));
+    let (head, body) = area.split_vertically(if density.dense() { 88 } else { 70 });
 
     let learned_steps: Vec<usize> = ins.trace.iter().filter(|s| s.learned).map(|s| s.step).collect();
     let error_steps = error_steps(ins);
@@ -142,7 +207,15 @@ pub(crate) fn draw_insertion<DB: DrawingBackend>(
     entries.push((LegendMark::Point(ALERT, Marker::Cross, 6), "error-zone stop".into()));
     draw_legend_row(&head, &entries, 90, 32)?;
 
-    let n_steps = ins.trace.last().map_or(1, |s| s.step + 1).max(1);
+    if density.dense() {
+        let note = format!(
+            "{n_steps} steps: trace markers every {} steps; motion strips in bins of {} step{}",
+            density.marker_stride,
+            density.bin,
+            if density.bin == 1 { "" } else { "s" }
+        );
+        head.draw(&Text::new(note, (90, 66), text(13.0))).map_err(de)?;
+    }
     let x_range = -0.8..n_steps as f64 + 0.8;
     let traces = traces(ins);
     let (force_panel, rest) = body.split_vertically((body.dim_in_pixel().1 as f64 * 0.34) as u32);
@@ -180,9 +253,16 @@ pub(crate) fn draw_insertion<DB: DrawingBackend>(
         chart.draw_series(LineSeries::new([(x_range.start, 0.0), (x_range.end, 0.0)], GUIDE)).map_err(de)?;
         for k in first..first + 3 {
             let colour = COMPONENT_COLOURS[k];
-            chart.draw_series(LineSeries::new(traces[k].iter().copied(), colour.stroke_width(2))).map_err(de)?;
+            let width = if density.dense() { 1 } else { 2 };
+            chart.draw_series(LineSeries::new(traces[k].iter().copied(), colour.stroke_width(width))).map_err(de)?;
+            // Every step keeps its point on the line; the markers that tell the lines apart in
+            // grey are thinned to one every `marker_stride` steps, staggered per component.
             let shape = TRACE_MARKERS[k % 3];
-            chart.draw_series(traces[k].iter().map(|&p| marker(shape, p, 3, colour))).map_err(de)?;
+            let stride = density.marker_stride;
+            let offset = stride * (k % 3) / 3;
+            chart
+                .draw_series(traces[k].iter().skip(offset).step_by(stride).map(|&p| marker(shape, p, 3, colour)))
+                .map_err(de)?;
         }
     }
 
@@ -193,14 +273,16 @@ pub(crate) fn draw_insertion<DB: DrawingBackend>(
         .margin_bottom(4)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(x_range.clone(), -7i32..7i32)
+        .build_cartesian_2d(x_range.clone(), -7.0..7.0)
         .map_err(de)?;
     chart
         .configure_mesh()
         .x_labels(12)
         .y_labels(15)
         .x_label_formatter(&|v| format!("{v:.0}"))
-        .y_label_formatter(&|v| level_name(*v).to_string())
+        .y_label_formatter(&|v: &f64| {
+            if (v - v.round()).abs() < 1e-6 { level_name(v.round() as i32).to_string() } else { String::new() }
+        })
         .x_desc("motion step")
         .y_desc("motion commanded")
         .label_style(text(12.0))
@@ -210,31 +292,53 @@ pub(crate) fn draw_insertion<DB: DrawingBackend>(
         .bold_line_style(RGBColor(0xe0, 0xe0, 0xe0))
         .draw()
         .map_err(de)?;
-    chart.draw_series(LineSeries::new([(x_range.start, 0), (x_range.end, 0)], INK.stroke_width(1))).map_err(de)?;
+    chart.draw_series(LineSeries::new([(x_range.start, 0.0), (x_range.end, 0.0)], INK.stroke_width(1))).map_err(de)?;
     for &s in &learned_steps {
-        chart.draw_series(LineSeries::new([(s as f64, -7), (s as f64, 7)], GUIDE.stroke_width(1))).map_err(de)?;
+        chart.draw_series(LineSeries::new([(s as f64, -7.0), (s as f64, 7.0)], GUIDE.stroke_width(1))).map_err(de)?;
     }
-    let half = 0.38;
-    let bars = ins.trace.iter().filter_map(|s| s.motion.map(|m| (s.step as f64, motion_level(m))));
+    if density.dense() {
+        // One bar per step would be bars a pixel or two wide, a solid band: instead each motion
+        // gets a strip on its own level over the bins of `bin` steps where it was commanded, so a
+        // run or an alternation (Y+ Y- Y+ ...) reads as one strip per motion.
+        for (level, from, to) in motion_strips(ins, density.bin) {
+            let colour = match level {
+                0 => INK,
+                l if l > 0 => LINEAR,
+                _ => ANGULAR,
+            };
+            let (x0, x1) = (from as f64 - 0.5, to as f64 + 0.5);
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x0, f64::from(level) + 0.3), (x1, f64::from(level) - 0.3)],
+                    colour.filled(),
+                )))
+                .map_err(de)?;
+        }
+    } else {
+        let half = 0.38;
+        let bars = ins.trace.iter().filter_map(|s| s.motion.map(|m| (s.step as f64, motion_level(m))));
+        chart
+            .draw_series(bars.clone().filter(|(_, l)| *l != 0).map(|(x, l)| {
+                let colour = if l > 0 { LINEAR } else { ANGULAR };
+                let (top, bottom) = if l > 0 { (f64::from(l), 0.0) } else { (0.0, f64::from(l)) };
+                Rectangle::new([(x - half, top), (x + half, bottom)], colour.filled())
+            }))
+            .map_err(de)?;
+        chart
+            .draw_series(bars.filter(|(_, l)| *l == 0).map(|(x, _)| Circle::new((x, 0.0), 2, INK.filled())))
+            .map_err(de)?;
+    }
     chart
-        .draw_series(bars.clone().filter(|(_, l)| *l != 0).map(|(x, l)| {
-            let colour = if l > 0 { LINEAR } else { ANGULAR };
-            let (top, bottom) = if l > 0 { (l, 0) } else { (0, l) };
-            Rectangle::new([(x - half, top), (x + half, bottom)], colour.filled())
-        }))
-        .map_err(de)?;
-    chart.draw_series(bars.filter(|(_, l)| *l == 0).map(|(x, _)| Circle::new((x, 0), 2, INK.filled()))).map_err(de)?;
-    chart
-        .draw_series(learned_steps.iter().map(|&s| marker(Marker::Triangle, (s as f64, 6), 6, LEARNED)))
+        .draw_series(learned_steps.iter().map(|&s| marker(Marker::Triangle, (s as f64, 6.0), 6, LEARNED)))
         .map_err(de)?;
     for &s in &error_steps {
-        chart.draw_series(std::iter::once(marker(Marker::Cross, (s as f64, 0), 8, ALERT))).map_err(de)?;
+        chart.draw_series(std::iter::once(marker(Marker::Cross, (s as f64, 0.0), 8, ALERT))).map_err(de)?;
         let right = (s as f64) > n_steps as f64 * 0.6;
         let (anchor, dx) = if right { (HPos::Right, -1.0) } else { (HPos::Left, 1.0) };
         chart
             .draw_series(std::iter::once(Text::new(
                 STOP_NOTE.to_string(),
-                (s as f64 + dx, -5),
+                (s as f64 + dx, -5.0),
                 text(13.0).color(&ALERT).pos(Pos::new(anchor, VPos::Center)),
             )))
             .map_err(de)?;

@@ -575,3 +575,70 @@ fn pattern_space_labels_overlap_neither_each_other_nor_the_prototypes() {
         }
     }
 }
+
+/// A failed insertion of the shape the paper's controller makes on some random offsets: a few
+/// steps of search, then Y+ and Y- in turn until the 300-step budget is spent.
+fn three_hundred_step_failure() -> CampaignRecord {
+    let mut record = sample_campaign();
+    record.insertions.truncate(1);
+    let ins = &mut record.insertions[0];
+    let real = ins.trace.clone();
+    ins.trace = (0..300)
+        .map(|k| {
+            let mut s = real[k.min(real.len() - 1)].clone();
+            if k >= 12 {
+                s = real[12 + k % 2].clone();
+                s.motion = Some(if k % 2 == 0 { PrimitiveMotion::YPlus } else { PrimitiveMotion::YMinus });
+                s.learned = false;
+            }
+            s.step = k;
+            s.zone = blindfold_core::record::Zone::Recall;
+            s
+        })
+        .collect();
+    ins.trace.last_mut().unwrap().wrench_after = real.last().unwrap().wrench_after;
+    ins.outcome = blindfold_core::record::Outcome::StepBudgetExhausted { budget: 300 };
+    ins.success = false;
+    ins.total_motions = 300;
+    record
+}
+
+#[test]
+fn a_300_step_trace_thins_its_marks_and_says_so() {
+    let record = three_hundred_step_failure();
+    let svg = svg_doc(&render_figure(&record, Figure::Insertion(0), ImageFormat::Svg).unwrap());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    // The lines keep every step.
+    for c in TRACE_COLOURS {
+        let full = elements(&doc, "polyline").iter().any(|p| {
+            p.attribute("stroke") == Some(c)
+                && p.attribute("points").is_some_and(|pts| pts.split_whitespace().count() >= 300)
+        });
+        assert!(full, "no full trace in {c}");
+    }
+    // Markers: about 30 a trace (plus the legend's), not 300. The dot of fx is a circle of its colour.
+    let fx_dots = elements(&doc, "circle").iter().filter(|c| c.attribute("fill") == Some(TRACE_COLOURS[0])).count();
+    assert!((2..=32).contains(&fx_dots), "{fx_dots} fx markers");
+    // The motion panel: a strip per motion and run, not a bar per step (plus the two legend swatches).
+    let motion_rects = elements(&doc, "rect")
+        .iter()
+        .filter(|r| ["#0A1A40", "#F0A020", "#1A1A1A"].contains(&r.attribute("fill").unwrap_or("")))
+        .count();
+    assert!(motion_rects <= 30, "{motion_rects} motion marks");
+    let note = texts(&svg).into_iter().find(|t| t.starts_with("300 steps:")).expect("a note of the thinning");
+    assert!(note.contains("markers every") && note.contains("bins of"), "{note}");
+
+    // A short insertion keeps a bar per step and says nothing of thinning.
+    let record = sample_campaign();
+    let svg = svg_doc(&render_figure(&record, Figure::Insertion(0), ImageFormat::Svg).unwrap());
+    assert!(!texts(&svg).iter().any(|t| t.contains("markers every")));
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let bars = elements(&doc, "rect")
+        .iter()
+        .filter(|r| ["#0A1A40", "#F0A020"].contains(&r.attribute("fill").unwrap_or("")))
+        .count();
+    let moves =
+        record.insertions[0].trace.iter().filter(|s| s.motion.is_some_and(|m| m != PrimitiveMotion::ZMinus)).count();
+    // ... plus the two motion swatches of the legend.
+    assert_eq!(bars, moves + 2, "a bar per step");
+}

@@ -365,4 +365,40 @@ mod tests {
         }
         assert_eq!(level_name(7), "");
     }
+
+    #[test]
+    fn density_thins_only_when_a_step_has_too_few_pixels() {
+        assert_eq!(Density::of(60, 896.0), Density { marker_stride: 1, bin: 0 });
+        let d = Density::of(300, 896.0);
+        assert!(d.dense());
+        assert_eq!(d.marker_stride, 11, "301 points, at most 30 markers");
+        assert_eq!(d.bin, 2, "about 3 px a step, bins of at least 4 px");
+    }
+
+    #[test]
+    fn motion_strips_merge_runs_and_alternations() {
+        let mut ins = crate::sample::sample_campaign().insertions.remove(0);
+        let template = ins.trace[0].clone();
+        ins.trace = (0..10)
+            .map(|k| {
+                let mut s = template.clone();
+                s.step = k;
+                s.motion = Some(match k {
+                    0..=3 => PrimitiveMotion::ZMinus,
+                    _ if k % 2 == 0 => PrimitiveMotion::YPlus,
+                    _ => PrimitiveMotion::YMinus,
+                });
+                s
+            })
+            .collect();
+        let y_plus = motion_level(PrimitiveMotion::YPlus);
+        let y_minus = motion_level(PrimitiveMotion::YMinus);
+        let mut strips = motion_strips(&ins, 2);
+        strips.sort();
+        let mut expected = vec![(0, 0, 3), (y_plus, 4, 9), (y_minus, 4, 9)];
+        expected.sort();
+        assert_eq!(strips, expected);
+        // Bins of one step keep the alternation's gaps.
+        assert_eq!(motion_strips(&ins, 1).iter().filter(|s| s.0 == y_plus).count(), 3);
+    }
 }

@@ -245,4 +245,24 @@ mod tests {
         assert_eq!(value_half_range([[0.5; 6]].iter()), 0.05);
         assert_eq!(value_half_range(std::iter::empty()), 0.05);
     }
+
+    #[test]
+    fn a_group_narrower_than_its_label_gets_a_wider_slot() {
+        let group = |n: usize, label: &str| ColumnGroup {
+            label: label.to_string(),
+            short: label.split(' ').next().unwrap_or("").to_string(),
+            columns: vec![([0.5; 6], String::new()); n],
+        };
+        let groups = [group(16, "X+ (16)"), group(1, "Y- (1)")];
+        // 60 px of label, 20 of short label, on 900 px.
+        let slots = group_slots(&groups, &[(60.0, 20.0), (60.0, 20.0)], 900.0, 0.6);
+        assert_eq!(slots[0].width, 16.0);
+        assert!(slots.iter().all(|s| s.full_label));
+        let units = slots.iter().map(|s| s.width).sum::<f64>() + 1.2;
+        assert!(slots[1].width * 900.0 / units >= 60.0, "{slots:?}");
+        // Labels that cannot all fit fall back to the short ones.
+        let many: Vec<ColumnGroup> = (0..12).map(|_| group(1, "Rz- (1)")).collect();
+        let slots = group_slots(&many, &[(400.0, 20.0); 12], 900.0, 0.6);
+        assert!(slots.iter().all(|s| !s.full_label));
+    }
 }

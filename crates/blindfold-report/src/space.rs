@@ -346,4 +346,23 @@ mod tests {
         let empty = Projection::fit(&[]);
         assert_eq!(empty.axes[0][0], 1.0);
     }
+
+    #[test]
+    fn labels_go_where_nothing_is_and_stay_inside() {
+        let bounds = Box2 { x0: 0.0, y0: 0.0, x1: 200.0, y1: 200.0 };
+        // Free space: right of the marker.
+        assert_eq!(place_label((100, 100), (20.0, 10.0), &[], bounds), (11.0, -5.0, false));
+        // Right taken: left.
+        let right = [Box2 { x0: 105.0, y0: 80.0, x1: 160.0, y1: 120.0 }];
+        let (dx, dy, far) = place_label((100, 100), (20.0, 10.0), &right, bounds);
+        assert_eq!((dx, dy, far), (-31.0, -5.0, false));
+        // At the right edge the label does not leave the plot.
+        let (dx, _, _) = place_label((195, 100), (20.0, 10.0), &[], bounds);
+        assert!(195.0 + dx + 20.0 <= 200.0);
+        // Surrounded nearby: further out, with a leader.
+        let ring = [Box2 { x0: 60.0, y0: 60.0, x1: 140.0, y1: 140.0 }];
+        let (dx, dy, far) = place_label((100, 100), (20.0, 10.0), &ring, bounds);
+        let b = Box2 { x0: 100.0 + dx, y0: 100.0 + dy, x1: 120.0 + dx, y1: 110.0 + dy };
+        assert!(far && b.overlap(&ring[0]) == 0.0 && b.inside(&bounds), "{b:?}");
+    }
 }

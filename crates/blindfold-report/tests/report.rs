@@ -274,6 +274,23 @@ fn a_full_table1_report_pairs_insertions_14_and_15() {
     let section = &html[html.find("id=\"expertise\"").unwrap()..];
     let section = &section[..section.find("</section>").unwrap()];
     assert!(section.contains("src=\"insertion-14.svg\"") && section.contains("src=\"insertion-15.svg\""));
+    // Each figure of the pair at the page's full width, one above the other: no flex row (which gave each half the
+    // width), and the images stretched to the column.
+    let style = &html[html.find("<style>").unwrap()..html.find("</style>").unwrap()];
+    let classes: Vec<&str> = section
+        .split("class=\"")
+        .skip(1)
+        .map(|c| c.split('"').next().unwrap())
+        .filter(|c| style.contains(&format!(".{c} ")))
+        .collect();
+    assert!(!classes.is_empty(), "the pair's layout is styled");
+    for c in &classes {
+        for rule in style.split('}').filter(|r| r.contains(&format!(".{c} ")) || r.contains(&format!(".{c}{{"))) {
+            assert!(!rule.contains("flex") && !rule.contains("grid") && !rule.contains("columns"), "{c}: {rule}");
+        }
+    }
+    assert!(classes.iter().any(|c| style.contains(&format!(".{c} figure img {{ width: 100%; }}"))), "{classes:?}");
+    assert_eq!(section.matches("<figure>").count(), 2);
     for r in references(&html) {
         match r.strip_prefix('#') {
             Some(anchor) => assert!(html.contains(&format!("id=\"{anchor}\"")), "dangling anchor {r}"),
@@ -454,4 +471,174 @@ fn learning_curves_mark_failed_insertions_only_when_one_failed() {
     let svg = svg_doc(&render_figure(&record, Figure::LearningCurves, ImageFormat::Svg).unwrap());
     assert!(texts(&svg).iter().any(|t| t == "failed"), "{:?}", texts(&svg));
     assert!(alert(&svg) >= 2, "the legend's mark and the insertion's");
+}
+
+/// `(x, y, font size, text)` of every SVG text element.
+fn placed_texts_xy(svg: &str) -> Vec<(f64, f64, f64, String)> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    let num = |n: &roxmltree::Node, a: &str| n.attribute(a).and_then(|v| v.trim_end_matches("px").parse().ok());
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| {
+            (
+                num(&n, "x").unwrap_or(f64::NAN),
+                num(&n, "y").unwrap_or(f64::NAN),
+                num(&n, "font-size").unwrap_or(f64::NAN),
+                n.text().unwrap_or("").trim().to_string(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn every_learned_group_keeps_its_count_inside_the_plot_and_columns_share_one_width() {
+    // The paper's controller on Table 1 learns X+, X-, Y+ and a single Y- last: that one-column
+    // group at the right edge lost its count (and its label ran off the plot) before.
+    let record = sample_table1_campaign();
+    let svg = svg_doc(&render_figure(&record, Figure::LearnedPatterns, ImageFormat::Svg).unwrap());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    // The zero line spans the plotting area.
+    let zero = elements(&doc, "polyline")
+        .into_iter()
+        .find(|p| p.attribute("stroke") == Some("#1A1A1A") && p.attribute("points").is_some())
+        .expect("zero line");
+    let xs: Vec<f64> = zero
+        .attribute("points")
+        .unwrap()
+        .split_whitespace()
+        .map(|pt| pt.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let (left, right) = (xs.iter().copied().fold(f64::MAX, f64::min), xs.iter().copied().fold(f64::MIN, f64::max));
+    let placed = placed_texts_xy(&svg);
+    let mut groups = 0;
+    for m in PrimitiveMotion::ALL {
+        let n = record.learned.iter().filter(|p| p.motion == m).count();
+        if n == 0 {
+            continue;
+        }
+        groups += 1;
+        let label = format!("{} ({n})", m.name());
+        let (x, _, size, _) = placed.iter().find(|t| t.3 == label).unwrap_or_else(|| panic!("no label {label}"));
+        // Centred text; DejaVu Sans averages well under 0.65 em a character.
+        let half = 0.65 * size * label.chars().count() as f64 / 2.0;
+        assert!(x - half >= left && x + half <= right, "{label} at {x} ±{half} leaves the plot [{left}, {right}]");
+    }
+    assert!(groups >= 4, "the sample learns four motions");
+    let widths: BTreeSet<i64> = elements(&doc, "rect")
+        .iter()
+        .filter(|r| TRACE_COLOURS.iter().any(|c| r.attribute("fill") == Some(*c)))
+        .filter(|r| r.attribute("y").and_then(|y| y.parse::<f64>().ok()).is_some_and(|y| y > 60.0))
+        .map(|r| r.attribute("width").unwrap().parse::<f64>().unwrap().round() as i64)
+        .collect();
+    assert!(widths.len() <= 2, "bars of one width (±1 px of rounding): {widths:?}");
+}
+
+#[test]
+fn pattern_space_labels_overlap_neither_each_other_nor_the_prototypes() {
+    // The shipped PKB has prototypes a few pixels apart (Y+ and Rx-, X+ and Ry+, X- and Ry-) and
+    // three on one spot (Z-, Rz+, Rz-): labels at a fixed offset were printed under a neighbour's
+    // marker or over each other.
+    let records = [sample_campaign(), blindfold_report::sample::sample_random_campaign(), sample_table1_campaign()];
+    for record in &records {
+        let svg = svg_doc(&render_figure(record, Figure::PatternSpace, ImageFormat::Svg).unwrap());
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let names: Vec<&str> = PrimitiveMotion::ALL.iter().map(|m| m.name()).collect();
+        // Top-left anchored text: the box is x..x+width, y..y+size; DejaVu Sans is at least
+        // half an em a character for these names.
+        let labels: Vec<(String, [f64; 4])> = placed_texts_xy(&svg)
+            .into_iter()
+            .filter(|t| names.contains(&t.3.as_str()))
+            .map(|(x, y, size, t)| {
+                let w = 0.5 * size * t.chars().count() as f64;
+                (t, [x, y, x + w, y + size])
+            })
+            .collect();
+        assert_eq!(labels.len(), 12, "{labels:?}");
+        let markers: Vec<[f64; 4]> = elements(&doc, "circle")
+            .iter()
+            .filter(|c| c.attribute("r") == Some("8"))
+            .map(|c| {
+                let (x, y): (f64, f64) =
+                    (c.attribute("cx").unwrap().parse().unwrap(), c.attribute("cy").unwrap().parse().unwrap());
+                [x - 8.0, y - 8.0, x + 8.0, y + 8.0]
+            })
+            .collect();
+        assert_eq!(markers.len(), 12);
+        let overlap = |a: &[f64; 4], b: &[f64; 4]| a[0] < b[2] && b[0] < a[2] && a[1] < b[3] && b[1] < a[3];
+        for (i, (name, a)) in labels.iter().enumerate() {
+            for (other, b) in &labels[..i] {
+                assert!(!overlap(a, b), "{}: label {name} {a:?} overlaps label {other} {b:?}", record.protocol);
+            }
+            for m in &markers {
+                assert!(!overlap(a, m), "{}: label {name} {a:?} covers a prototype at {m:?}", record.protocol);
+            }
+        }
+    }
+}
+
+/// A failed insertion of the shape the paper's controller makes on some random offsets: a few
+/// steps of search, then Y+ and Y- in turn until the 300-step budget is spent.
+fn three_hundred_step_failure() -> CampaignRecord {
+    let mut record = sample_campaign();
+    record.insertions.truncate(1);
+    let ins = &mut record.insertions[0];
+    let real = ins.trace.clone();
+    ins.trace = (0..300)
+        .map(|k| {
+            let mut s = real[k.min(real.len() - 1)].clone();
+            if k >= 12 {
+                s = real[12 + k % 2].clone();
+                s.motion = Some(if k % 2 == 0 { PrimitiveMotion::YPlus } else { PrimitiveMotion::YMinus });
+                s.learned = false;
+            }
+            s.step = k;
+            s.zone = blindfold_core::record::Zone::Recall;
+            s
+        })
+        .collect();
+    ins.trace.last_mut().unwrap().wrench_after = real.last().unwrap().wrench_after;
+    ins.outcome = blindfold_core::record::Outcome::StepBudgetExhausted { budget: 300 };
+    ins.success = false;
+    ins.total_motions = 300;
+    record
+}
+
+#[test]
+fn a_300_step_trace_thins_its_marks_and_says_so() {
+    let record = three_hundred_step_failure();
+    let svg = svg_doc(&render_figure(&record, Figure::Insertion(0), ImageFormat::Svg).unwrap());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    // The lines keep every step.
+    for c in TRACE_COLOURS {
+        let full = elements(&doc, "polyline").iter().any(|p| {
+            p.attribute("stroke") == Some(c)
+                && p.attribute("points").is_some_and(|pts| pts.split_whitespace().count() >= 300)
+        });
+        assert!(full, "no full trace in {c}");
+    }
+    // Markers: about 30 a trace (plus the legend's), not 300. The dot of fx is a circle of its colour.
+    let fx_dots = elements(&doc, "circle").iter().filter(|c| c.attribute("fill") == Some(TRACE_COLOURS[0])).count();
+    assert!((2..=32).contains(&fx_dots), "{fx_dots} fx markers");
+    // The motion panel: a strip per motion and run, not a bar per step (plus the two legend swatches).
+    let motion_rects = elements(&doc, "rect")
+        .iter()
+        .filter(|r| ["#0A1A40", "#F0A020", "#1A1A1A"].contains(&r.attribute("fill").unwrap_or("")))
+        .count();
+    assert!(motion_rects <= 30, "{motion_rects} motion marks");
+    let note = texts(&svg).into_iter().find(|t| t.starts_with("300 steps:")).expect("a note of the thinning");
+    assert!(note.contains("markers every") && note.contains("bins of"), "{note}");
+
+    // A short insertion keeps a bar per step and says nothing of thinning.
+    let record = sample_campaign();
+    let svg = svg_doc(&render_figure(&record, Figure::Insertion(0), ImageFormat::Svg).unwrap());
+    assert!(!texts(&svg).iter().any(|t| t.contains("markers every")));
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let bars = elements(&doc, "rect")
+        .iter()
+        .filter(|r| ["#0A1A40", "#F0A020"].contains(&r.attribute("fill").unwrap_or("")))
+        .count();
+    let moves =
+        record.insertions[0].trace.iter().filter(|s| s.motion.is_some_and(|m| m != PrimitiveMotion::ZMinus)).count();
+    // ... plus the two motion swatches of the legend.
+    assert_eq!(bars, moves + 2, "a bar per step");
 }

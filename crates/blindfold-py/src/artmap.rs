@@ -150,13 +150,20 @@ fn by_blocks<T: Send>(
 }
 
 /// Worker threads for `n_jobs` (scikit-learn's convention: 1 for `None`, every core for -1, `cores + 1 + n` below).
+///
+/// The core count is asked only for a negative `n_jobs`, once per process: `available_parallelism` reads the
+/// cgroup quota files on Linux, some 40 us, which every `predict` call paid before (an eighth of predicting 10,000
+/// rows).
 fn threads(n_jobs: Option<i64>) -> PyResult<usize> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as i64;
+    static CORES: std::sync::OnceLock<i64> = std::sync::OnceLock::new();
     match n_jobs {
         None => Ok(1),
         Some(0) => Err(value_error("n_jobs = 0: give None, a positive number, or -1 for every core")),
         Some(n) if n > 0 => Ok(n as usize),
-        Some(n) => Ok((cores + 1 + n).max(1) as usize),
+        Some(n) => {
+            let cores = *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()) as i64);
+            Ok((cores + 1 + n).max(1) as usize)
+        }
     }
 }
 

@@ -23,11 +23,17 @@ also with learning off: the default controller's memory of visited poses and rev
 With the same profile on both sides, ``Nnc`` on ``PegInHoleEnv`` makes the motions and step fractions ``blindfold
 insert`` makes, except where the Rust insertion loop steps in itself: the default profile lifts the arm and retries
 after the error zone or a limit cycle (a commanded pose visited 3 times), which the environment ends as an episode
-(error zone) or does not detect (limit cycle). The paper's profile has neither.
+(error zone) or does not detect (limit cycle), and it stops a motion the safety decorators of its cell refuse
+(``[safety]``: the workspace box, hard force limits), which the environment's step does not apply. The paper's
+profile has no recoveries. The per-step API cannot make those
+recoveries (a lift is the loop's motion, not the policy's decision, and the environment ends an episode in the
+error zone); :meth:`Nnc.insert` runs the whole insertion loop of ``blindfold insert`` instead, lifts included, with
+this policy on the environment's simulator, and returns the insertion record.
 """
 
 from __future__ import annotations
 
+import json
 import os
 
 import numpy as np
@@ -163,6 +169,28 @@ class Nnc:
         """The commanded pose relative to the episode's start, ``[x, y, z]`` m and ``[rx, ry, rz]`` rad: the sum of the
         increments of the actions returned in this episode."""
         return np.asarray(self._policy.commanded)
+
+    def insert(self, env, seed=None, options=None):
+        """One whole insertion by the insertion loop of ``blindfold insert`` (Rust) with this policy, on the simulator
+        of ``env`` (a :class:`blindfold.PegInHoleEnv` made with the same profile or configuration, possibly wrapped):
+        the trial set up as ``env.reset(seed=seed, options=options)`` would, the cell inside the command line's
+        safety decorators, and the loop's own interventions included: the lift-and-retry recoveries from the error
+        zone and from limit cycles, the limit-cycle stop, the step budget. The policy learns as in
+        :meth:`run_episode` and keeps what it learned. Returns the insertion record (a dict: what ``blindfold insert
+        --json`` writes, without the run information): ``outcome``, ``success``, ``trace`` (every step: ``motion``,
+        ``step_fraction``, ``recovery`` for a lift step, the forces), ``new_patterns``, ... The step fractions of the
+        motions are also in ``episode_step_fractions``. The environment's episode is over afterwards: ``reset`` it
+        before stepping."""
+        from ._env import _check_options  # the environment's module imports this one
+
+        base = env.unwrapped
+        trial = _check_options(options or {}, base._defaults)
+        if seed is None:  # as an unseeded reset draws the trial seed
+            seed = int(base.np_random.integers(0, 2**63 - 1))
+        record = json.loads(self._policy.insert(base._sim, trial["geometry"], trial["offset_mm"][0],
+                                                trial["offset_mm"][1], trial["rz_deg"], int(seed)))
+        self.episode_step_fractions = [s["step_fraction"] for s in record["trace"] if s["motion"] is not None]
+        return record
 
     def run_episode(self, env, seed=None, options=None):
         """One episode on ``env`` (a :class:`blindfold.PegInHoleEnv` with ``observation="pattern"``, possibly

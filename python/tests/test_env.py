@@ -86,7 +86,8 @@ def test_nnc_policy_makes_the_motions_of_blindfold_insert(blindfold_cli, repo, t
 
     The cases are ones where the Rust insertion loop does not step in itself: no lift-and-retry recovery and no
     limit-cycle stop (the default profile has both; the per-step API leaves them to the caller, and the environment
-    ends an episode in the error zone). The first assertion checks that this still holds."""
+    ends an episode in the error zone; ``Nnc.insert`` runs them, see below). The first assertion checks that this
+    still holds."""
     record = insert_with_cli(blindfold_cli, repo, tmp_path, profile, geometry, offset, seed, learning)
     assert not any(s["recovery"] for s in record["trace"]) and "limit" not in json.dumps(record["outcome"]), \
         "the insertion loop recovered or stopped a limit cycle: pick another case"
@@ -221,3 +222,56 @@ def test_profiles():
         PegInHoleEnv(profile=p)
     with pytest.raises(ValueError, match="profile"):
         Nnc(profile="fastest")
+
+
+def _comparable(record):
+    """An insertion record without what differs between two runs of the same insertion: the clock readings and the
+    command line's run information."""
+    r = {k: v for k, v in record.items() if k not in ("processing_time_s", "run", "link")}
+    r["trace"] = [{k: v for k, v in s.items() if k not in ("processing_time_s", "time_s")} for s in r["trace"]]
+    return r
+
+
+@pytest.mark.parametrize("config, geometry, offset, seed, lifts", [
+    # The default controller without revisit avoidance: the limit-cycle detector lifts twice, then stops.
+    ("no-revisits", "square", [1.5, -2.0, 5.0], 1, True),
+    ("no-revisits", "circular", [3.0, 3.0, 0.0], 2, True),
+    # The default controller: no lift; and a run the workspace limit of the safety decorators ends.
+    ("default", "circular", [-0.8, -0.4, 0.0], 1, False),
+    ("default", "square", [3.8, 3.8, 8.0], 1, False),
+])
+def test_nnc_insert_is_the_insertion_loop_of_blindfold_insert(blindfold_cli, repo, tmp_path, config, geometry, offset,
+                                                               seed, lifts):
+    """``Nnc.insert`` runs the CLI's insertion loop, lift-and-retry recoveries and limit-cycle stop included, and
+    writes its record: the same record as ``blindfold insert --json``, step for step."""
+    toml = (repo / "configs" / "default.toml").read_text()
+    if config == "no-revisits":
+        assert "avoid_revisits = true" in toml
+        toml = toml.replace("avoid_revisits = true", "avoid_revisits = false")
+    path = tmp_path / "controller.toml"
+    path.write_text(toml)
+    out = tmp_path / "record.json"
+    run_cli(blindfold_cli, "insert", "--config", path, "--geometry", geometry, "--offset", ",".join(map(str, offset)),
+            "--seed", seed, "--deterministic", "--json", out, check=False)
+    cli = json.loads(out.read_text())
+    env = PegInHoleEnv(nnc_config=toml)
+    nnc = Nnc(config=toml)
+    record = nnc.insert(env, seed=seed, options={"geometry": geometry, "offset_mm": offset[:2], "rz_deg": offset[2]})
+    assert _comparable(record) == _comparable(cli)
+    assert any(s["recovery"] for s in record["trace"]) == lifts
+    assert nnc.learned_pairs == record["new_patterns"]
+    assert nnc.episode_step_fractions == [s["step_fraction"] for s in record["trace"] if s["motion"] is not None]
+    with pytest.raises(ValueError, match="reset"):
+        env.step(5)  # the environment's episode is over
+    if lifts:
+        # The per-step API cannot lift: the same policy stepping the environment runs into the step budget.
+        actions, info = Nnc(config=toml).run_episode(env, seed=seed, options={"geometry": geometry,
+                                                                             "offset_mm": offset[:2],
+                                                                             "rz_deg": offset[2]})
+        assert info["outcome"] != "limit_cycle" and [MOTION_NAMES[a] for a in actions] != \
+            [s["motion"] for s in record["trace"] if s["motion"] is not None]
+
+
+def test_nnc_insert_needs_the_environments_configuration():
+    with pytest.raises(ValueError, match="configuration is not this policy's"):
+        Nnc(profile="paper").insert(PegInHoleEnv(profile="default"), seed=1)

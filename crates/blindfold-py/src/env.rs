@@ -12,8 +12,10 @@
 //! fault. `terminated` on insertion, error zone or fault; `truncated` at the step budget.
 
 use crate::value_error;
+use blindfold_core::safety::{Guarded, Rearm, guard};
 use blindfold_core::{
-    CellError, ForceSensor, Geometry, PoseIncrement, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell, Wrench,
+    CellError, ForceSensor, Geometry, PoseIncrement, PrimitiveMotion, Robot, SensorSpec, StepSizes, TrialSetup,
+    Workcell, Wrench,
 };
 use blindfold_nnc::pattern::{Pattern, PatternError};
 use blindfold_nnc::{NncConfig, Scaling, selection};
@@ -181,6 +183,31 @@ impl SimEnv {
         };
         self.status = Some(status);
         Ok((STEP_REWARD + extra, status))
+    }
+
+    /// The controller configuration of the environment.
+    pub(crate) fn config(&self) -> &NncConfig {
+        &self.cfg
+    }
+
+    /// The cell set up for the trial `setup` as `blindfold insert` opens and sets up its simulator: inside every
+    /// safety decorator with the configuration's `[safety]` limits (re-armed at each trial), after checking that
+    /// the controller's sensor is the simulator's (what `blindfold_cell::open_sim` does). The environment's own
+    /// episode is over: `step` needs a `reset` after this.
+    pub(crate) fn guarded_trial(&mut self, setup: &TrialSetup) -> Result<Guarded<&mut SimCell>, String> {
+        self.status = None;
+        let sim_sensor = self.cell.config().sensor.spec();
+        SensorSpec::agree(
+            "the controller's [sensor]",
+            &self.cfg.sensor_spec(),
+            "the simulator's [sensor]",
+            &sim_sensor,
+        )
+        .map_err(|e| e.to_string())?;
+        let mut cell = guard(&mut self.cell, self.cfg.safety(), &sim_sensor, Rearm::EachTrial)
+            .map_err(|e| format!("safety limits: {e}"))?;
+        cell.begin_trial(setup).map_err(|e| format!("setting up the trial: {e}"))?;
+        Ok(cell)
     }
 
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

@@ -8,14 +8,17 @@
 //! [`Policy::learn`] gets the [`Transition`] of the action `act` returned. Run on `blindfold.PegInHoleEnv` with
 //! the same configuration, stepping each action at its step fraction, this makes the motions `blindfold insert`
 //! makes, as long as the insertion loop's own interventions (a lift-and-retry recovery from the error zone or a
-//! limit cycle, the limit-cycle stop) do not happen: those are the loop's, not the policy's.
+//! limit cycle, the limit-cycle stop, a stop by the safety decorators of its cell) do not happen: those are the
+//! loop's, not the policy's. `NncPolicy::insert` runs that loop itself ([`Controller::insert_with`], the code of
+//! `blindfold insert`) with this policy on the environment's simulator, the interventions included.
 
 use crate::value_error;
 use blindfold_core::{Geometry, PrimitiveMotion};
+use blindfold_core::{TrialSetup, Workcell};
 use blindfold_nnc::config::PAPER_TOML;
 use blindfold_nnc::pattern::Pattern;
 use blindfold_nnc::policy::{self, Action, Observation, Policy, StepContext, Transition};
-use blindfold_nnc::{InsertionMeta, Knowledge, NncConfig, Pkb, Scaling};
+use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb, Scaling};
 use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 
@@ -183,6 +186,50 @@ impl NncPolicy {
         self.context = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
         self.pending = None;
         Ok(())
+    }
+
+    /// One whole insertion on the environment's simulator by the insertion loop of `blindfold insert`
+    /// ([`Controller::insert_with`] with this policy): the cell opened inside the safety decorators and set up for
+    /// the trial as the command line does, then read, error zone and limit-cycle checks with their lift-and-retry
+    /// recoveries, decide, move, read, learn, until the loop ends. Starts the next episode first (as
+    /// `new_episode(geometry_name, seed)`); the knowledge keeps what was learned. Returns the insertion record as
+    /// JSON (what `blindfold insert --json` writes, without the run information). The environment's own episode
+    /// is over afterwards (its `step` needs a `reset`). The environment's controller configuration must be this
+    /// policy's.
+    #[allow(clippy::too_many_arguments)]
+    fn insert(
+        &mut self,
+        py: Python<'_>,
+        env: &mut crate::env::SimEnv,
+        geometry_name: &str,
+        dx_mm: f64,
+        dy_mm: f64,
+        rz_deg: f64,
+        seed: u64,
+    ) -> PyResult<String> {
+        if *env.config() != self.cfg {
+            return Err(value_error(
+                "the environment's controller configuration is not this policy's: make both from the same profile \
+                 (or configuration)",
+            ));
+        }
+        for (name, v) in [("offset_mm[0]", dx_mm), ("offset_mm[1]", dy_mm), ("rz_deg", rz_deg)] {
+            if !v.is_finite() {
+                return Err(value_error(format!("{name} = {v} is not finite")));
+            }
+        }
+        let geometry = crate::env::geometry(geometry_name)?;
+        self.new_episode(Some(geometry_name), Some(seed))?;
+        let setup = TrialSetup::from_mm_deg(geometry, [dx_mm, dy_mm], rz_deg, seed);
+        let (meta, cfg, policy) = (self.meta, self.cfg, &mut self.policy);
+        let record = py.detach(|| {
+            let mut cell = env.guarded_trial(&setup)?;
+            let run = Controller::new(cfg).insert_with(&mut cell, policy.as_mut(), &meta).map_err(|e| e.to_string())?;
+            let record = run.into_record([dx_mm, dy_mm], rz_deg, cell.ground_truth());
+            serde_json::to_string(&record).map_err(|e| e.to_string())
+        });
+        self.pending = None;
+        record.map_err(value_error)
     }
 
     /// The policy's name: `"exploring"` (the default controller) or `"paper"`.

@@ -16,6 +16,7 @@ at predict time is an error (``out_of_bounds="error"``, the default) or clipped 
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from numbers import Integral, Real
@@ -94,15 +95,24 @@ class _ARTMAPBase(ClassifierMixin, BaseEstimator):
             return X.min(axis=0).astype(np.float64), X.max(axis=0).astype(np.float64)
         try:
             low, high = self.bounds
-            low = np.broadcast_to(np.asarray(low, dtype=np.float64), (d,)).copy()
-            high = np.broadcast_to(np.asarray(high, dtype=np.float64), (d,)).copy()
+            if isinstance(low, Real) and isinstance(high, Real):
+                # One number each (the common case): checked as floats, a fifth of the time of the array checks.
+                lo, hi = float(low), float(high)
+                low = high = None
+            else:
+                low = np.broadcast_to(np.asarray(low, dtype=np.float64), (d,)).copy()
+                high = np.broadcast_to(np.asarray(high, dtype=np.float64), (d,)).copy()
         except (TypeError, ValueError) as e:
             raise ValueError(
                 f"bounds = {self.bounds!r}: expected (low, high), each a number or one value per feature ({d}): {e}"
             ) from None
-        if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low <= high)):
+        if low is None:
+            valid = math.isfinite(lo) and math.isfinite(hi) and lo <= hi
+        else:
+            valid = np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low <= high)
+        if not valid:
             raise ValueError(f"bounds = {self.bounds!r}: must be finite with low <= high for every feature")
-        return low, high
+        return (np.full(d, lo), np.full(d, hi)) if low is None else (low, high)
 
     # ---- labels -----------------------------------------------------------------------------------------------
     def _encode(self, y, first, classes):

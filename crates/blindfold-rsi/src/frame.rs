@@ -327,9 +327,10 @@ impl<const N: usize> std::fmt::Write for FixedBuf<N> {
 }
 
 /// Decimal places written for each correction value: 1e-4 mm and 1e-4 degrees, finer than any
-/// robot's repeatability, so the rounding never shows up in a motion. `Cartesian` values are
-/// rounded to this resolution *before* they are sent ([`round_to_wire`]), so what the robot
-/// executes is exactly what the sender accounted for.
+/// robot's repeatability, so the rounding never shows up in a motion. The streamer plans every
+/// correction in whole wire units (`crate::plan`), so what it sends is already on this grid and
+/// what the robot executes is exactly what it accounted for; [`round_to_wire`] puts any other
+/// value on the grid the same way.
 pub const DECIMALS: usize = 4;
 
 /// Rounds to the resolution the wire carries (see [`DECIMALS`]).
@@ -523,5 +524,52 @@ mod tests {
         let c = Cartesian { x_mm: round_to_wire(v), ..Cartesian::ZERO };
         let r = SensorReply::parse(w.write("S", &c, 1).unwrap(), "S").unwrap();
         assert_eq!(r.correction.x_mm, round_to_wire(v));
+    }
+
+    #[test]
+    fn round_to_wire_keeps_four_decimals_rounding_half_away_from_zero() {
+        assert_eq!(round_to_wire(0.123_456), 0.1235);
+        assert_eq!(round_to_wire(1.234_49), 1.2345);
+        assert_eq!(round_to_wire(-0.000_05), -0.0001);
+        assert_eq!(round_to_wire(-2.5), -2.5);
+        assert_eq!(round_to_wire(0.000_04), 0.0);
+    }
+
+    #[test]
+    fn a_fixed_buffer_takes_exactly_its_size() {
+        use std::fmt::Write as _;
+        let mut b = FixedBuf::<4>::new();
+        assert!(b.write_str("abcd").is_ok());
+        assert!(b.write_str("e").is_err());
+        assert_eq!(&b.buf[..b.len], b"abcd");
+    }
+
+    #[test]
+    fn a_frame_of_exactly_the_largest_size_is_accepted() {
+        let frame = b"<Rob Type=\"KUKA\"><IPOC>5</IPOC></Rob>";
+        let mut d = frame.to_vec();
+        d.resize(MAX_FRAME_LEN, b' ');
+        assert_eq!(RobotFrame::parse(&d).unwrap().ipoc, 5);
+        d.push(b' ');
+        assert!(matches!(RobotFrame::parse(&d), Err(FrameError::TooLarge { .. })));
+    }
+
+    #[test]
+    fn the_root_must_be_named_open_once_and_close() {
+        // Another root name that happens to end like ours.
+        assert!(check_robot_frame(b"<Rox ><IPOC>5</IPOC></Rob>").is_err());
+        // A second root after the first.
+        assert!(RobotFrame::parse(b"<Rob><IPOC>5</IPOC></Rob><Rob></Rob>").is_err());
+        // An element left open inside the root.
+        assert!(
+            RobotFrame::parse(b"<Rob><IPOC>5</IPOC><RIst X=\"1\" Y=\"0\" Z=\"0\" A=\"0\" B=\"0\" C=\"0\"></Rob>")
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn only_the_text_of_ipoc_is_the_cycle_number() {
+        let f = RobotFrame::parse(b"<Rob><IPOC>5</IPOC><Note>7</Note></Rob>").unwrap();
+        assert_eq!(f.ipoc, 5);
     }
 }

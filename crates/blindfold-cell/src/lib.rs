@@ -89,6 +89,7 @@ pub fn open_network(
         SensorSpec::agree("the controller's [sensor]", controller_sensor, "the Net F/T range", &given)?;
     }
     netft.range = Some(controller_sensor.ranges());
+    // Checked here as well as by `guard`: before anything is bound, connected or streamed.
     limits.validate(controller_sensor).map_err(OpenError::Safety)?;
     guard_network(NetworkCell::open(rsi, netft, connect_timeout)?, controller_sensor, limits)
 }

@@ -268,6 +268,11 @@ pub struct SensorConfig {
 }
 
 impl SensorConfig {
+    /// The sensor these ranges describe.
+    pub fn spec(&self) -> SensorSpec {
+        SensorSpec { force_range_n: self.force_range_n, torque_range_nm: self.torque_range_nm }
+    }
+
     /// Force range ±R, N (default ±15 lbf, section 5.1).
     pub fn force_range_n(&self) -> f64 {
         self.force_range_n
@@ -463,7 +468,7 @@ fn safety_limits(
     steps: &StepSizes,
     ins: &InsertionConfig,
 ) -> Result<SafetyLimits, ConfigError> {
-    let spec = SensorSpec { force_range_n: sensor.force_range_n, torque_range_nm: sensor.torque_range_nm };
+    let spec = sensor.spec();
     let d = SafetyLimits::defaults_for(&spec);
     let m = &d.motion;
     let limits = SafetyLimits {
@@ -477,7 +482,6 @@ fn safety_limits(
             max_travel_rad: r.workspace_deg.map_or(m.max_travel_rad, |v| v.map(f64::to_radians)),
         },
     };
-    let invalid = |key, value: f64, reason| ConfigError::Invalid { key, value: value.to_string(), reason };
     let m = &limits.motion;
     check("safety.max_force_n", limits.max_force_n, limits.max_force_n > 0.0, "must be > 0")?;
     let (f, t) = (limits.max_force_component_n, limits.max_moment_component_nm);
@@ -499,30 +503,31 @@ fn safety_limits(
     for v in m.max_travel_rad {
         check("safety.workspace_deg", v.to_degrees(), v > 0.0, "every bound must be > 0")?;
     }
-    if limits.motion.max_step_m.is_nan() || limits.motion.max_step_m < steps.linear_m() {
-        return Err(invalid(
-            "safety.max_step_mm",
-            limits.motion.max_step_m * 1e3,
-            "must be at least motion.linear_step_mm",
-        ));
-    }
-    if limits.motion.max_step_rad.is_nan() || limits.motion.max_step_rad < steps.angular_rad() {
-        return Err(invalid(
-            "safety.max_step_deg",
-            limits.motion.max_step_rad.to_degrees(),
-            "must be at least motion.angular_step_deg",
-        ));
-    }
+    check(
+        "safety.max_step_mm",
+        m.max_step_m * 1e3,
+        m.max_step_m >= steps.linear_m(),
+        "must be at least motion.linear_step_mm",
+    )?;
+    check(
+        "safety.max_step_deg",
+        m.max_step_rad.to_degrees(),
+        m.max_step_rad >= steps.angular_rad(),
+        "must be at least motion.angular_step_deg",
+    )?;
     let descent_m = ins.end_condition_z_steps as f64 * steps.linear_m();
-    if limits.motion.max_travel_m[2] <= descent_m {
-        return Err(invalid(
-            "safety.workspace_mm",
-            limits.motion.max_travel_m[2] * 1e3,
-            "its z must exceed the descent of the end condition (insertion.end_condition_z_steps x motion.linear_step_mm)",
-        ));
-    }
+    check(
+        "safety.workspace_mm",
+        m.max_travel_m[2] * 1e3,
+        m.max_travel_m[2] > descent_m,
+        "its z must exceed the descent of the end condition (insertion.end_condition_z_steps x motion.linear_step_mm)",
+    )?;
     // Everything `validate` checks has been checked above with the key's name.
-    limits.validate(&spec).map_err(|_| invalid("safety", f64::NAN, "invalid safety limits"))?;
+    limits.validate(&spec).map_err(|e| ConfigError::Invalid {
+        key: "safety",
+        value: e.to_string(),
+        reason: "invalid safety limits",
+    })?;
     Ok(limits)
 }
 
@@ -747,7 +752,7 @@ impl NncConfig {
 
     /// The sensor this configuration scales by, for checking against the cell's.
     pub fn sensor_spec(&self) -> SensorSpec {
-        SensorSpec { force_range_n: self.sensor.force_range_n, torque_range_nm: self.sensor.torque_range_nm }
+        self.sensor.spec()
     }
 
     /// Sensor scaling.

@@ -5,7 +5,6 @@ use crate::contact::{BodyPose, Class, ContactModel, Memory, Sample};
 use crate::equilibrium::{Holder, Workspace, solve};
 use crate::hole::Hole;
 use crate::peg::{Peg, cross_section};
-use blindfold_core::wrench::COMPONENT_NAMES;
 use blindfold_core::{
     CellError, ContactState, ForceSensor, Geometry, GroundTruth, PoseIncrement, Robot, TrialSetup, Workcell, Wrench,
 };
@@ -481,10 +480,6 @@ impl SimCell {
         out
     }
 
-    fn range(&self, i: usize) -> f64 {
-        if i < 3 { self.config.sensor.force_range_n } else { self.config.sensor.torque_range_nm }
-    }
-
     /// The contact state, derived from the contacts, never prescribed:
     /// - `Inserted`: the tip is at least the target depth (3/4 of the peg) below the top face;
     /// - `Free`: no sample touches;
@@ -560,11 +555,13 @@ impl SimCell {
         }
         self.commanded = goal;
         let raw = self.raw_reading();
-        if let Some(i) = (0..6).find(|&i| !raw[i].is_finite()) {
-            return Err(SimError::Cell(CellError::InvalidReading { component: COMPONENT_NAMES[i], value: raw[i] }));
-        }
+        // A probe reports saturation instead of failing on it; a non-finite reading is an error.
+        let saturated = match self.config.sensor.spec().check(&Wrench::from_components(raw)) {
+            Ok(()) => None,
+            Err(CellError::Saturated { component, .. }) => Some(component),
+            Err(e) => return Err(SimError::Cell(e)),
+        };
         let values: [f64; 6] = std::array::from_fn(|i| raw[i] - self.tare[i]);
-        let saturated = (0..6).find(|&i| raw[i].abs() >= self.range(i)).map(|i| COMPONENT_NAMES[i]);
         Ok(ProbeResult {
             wrench: Wrench::from_components(values),
             state: self.state(),

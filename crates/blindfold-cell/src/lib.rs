@@ -24,6 +24,7 @@ use blindfold_core::{
 use blindfold_netft::{NetFtError, NetFtSensor, NetFtSettings};
 use blindfold_rsi::{RsiError, RsiRobot, RsiSettings};
 use blindfold_sim::{SimCell, SimConfig, SimError};
+use std::net::SocketAddr;
 use std::time::Duration;
 
 /// Why a cell could not be opened.
@@ -70,13 +71,14 @@ pub fn open_sim(
 ///
 /// # Errors
 /// [`OpenError::Sensor`] for a `netft.range` that differs, [`OpenError::Safety`], and the
-/// errors of [`NetworkCell::open`].
+/// errors of [`NetworkCell::open`] (which calls `on_listening` with the streamer's address).
 pub fn open_network(
     rsi: RsiSettings,
     mut netft: NetFtSettings,
     connect_timeout: Duration,
     controller_sensor: &SensorSpec,
     limits: &SafetyLimits,
+    on_listening: impl FnOnce(SocketAddr),
 ) -> Result<Guarded<NetworkCell>, OpenError> {
     if let Some(r) = netft.range {
         let given = SensorSpec { force_range_n: r[0], torque_range_nm: r[3] };
@@ -91,7 +93,7 @@ pub fn open_network(
     netft.range = Some(controller_sensor.ranges());
     // Checked here as well as by `guard`: before anything is bound, connected or streamed.
     limits.validate(controller_sensor).map_err(OpenError::Safety)?;
-    guard_network(NetworkCell::open(rsi, netft, connect_timeout)?, controller_sensor, limits)
+    guard_network(NetworkCell::open(rsi, netft, connect_timeout, on_listening)?, controller_sensor, limits)
 }
 
 /// Puts an already connected hardware cell inside every safety decorator, re-armed only by an
@@ -128,12 +130,20 @@ pub struct NetworkCell {
 
 impl NetworkCell {
     /// Binds the RSI streamer, connects to the Net F/T (calibration, start streaming), then waits
-    /// up to `connect_timeout` for the robot to start streaming.
+    /// up to `connect_timeout` for the robot to start streaming. `on_listening` is called with the
+    /// streamer's bound address as soon as it is bound, before anything waits: with port 0 asked,
+    /// it is the only way to learn the port the robot must send to.
     ///
     /// # Errors
     /// [`OpenError::Rsi`], [`OpenError::NetFt`].
-    pub fn open(rsi: RsiSettings, netft: NetFtSettings, connect_timeout: Duration) -> Result<Self, OpenError> {
+    pub fn open(
+        rsi: RsiSettings,
+        netft: NetFtSettings,
+        connect_timeout: Duration,
+        on_listening: impl FnOnce(SocketAddr),
+    ) -> Result<Self, OpenError> {
         let robot = RsiRobot::start(rsi.check().map_err(RsiError::Config)?)?;
+        on_listening(robot.local_addr());
         let sensor = NetFtSensor::connect(netft)?;
         robot.wait_connected(connect_timeout)?;
         Ok(NetworkCell { robot, sensor })

@@ -2,17 +2,11 @@
 //! Net F/T, driven by the simulator), `blindfold insert --cell rsi` in another (the unchanged
 //! controller over the network), exactly as the README tells a user to try it.
 
-use std::net::{TcpListener, UdpSocket};
-use std::process::{Child, Command, Stdio};
+use std::io::{BufRead, BufReader, Write};
+use std::net::SocketAddr;
+use std::process::{Child, ChildStderr, Command, Stdio};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
-
-fn free_udp_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
-
-fn free_tcp_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
 
 /// Waits for `child` at most `limit`, killing it after that; returns its success.
 fn wait(child: &mut Child, limit: Duration) -> bool {
@@ -30,39 +24,75 @@ fn wait(child: &mut Child, limit: Duration) -> bool {
     }
 }
 
+/// Forwards a child's stderr lines to a channel (and to this test's stderr), so the child never
+/// blocks on a full pipe and the test can wait for a line it announces.
+fn lines(stderr: ChildStderr, who: &'static str) -> mpsc::Receiver<String> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            eprintln!("[{who}] {line}");
+            let _ = tx.send(line);
+        }
+    });
+    rx
+}
+
+/// Waits up to `limit` for a line starting with `prefix`; returns the rest of it.
+fn announced(rx: &mpsc::Receiver<String>, prefix: &str, limit: Duration) -> String {
+    let t0 = Instant::now();
+    loop {
+        let left = limit.checked_sub(t0.elapsed()).unwrap_or_else(|| panic!("no `{prefix}` line within {limit:?}"));
+        match rx.recv_timeout(left) {
+            Ok(line) => {
+                if let Some(rest) = line.strip_prefix(prefix) {
+                    return rest.trim().to_string();
+                }
+            }
+            Err(e) => panic!("no `{prefix}` line within {limit:?}: {e}"),
+        }
+    }
+}
+
 #[test]
 fn emulate_and_insert_over_rsi_and_netft() {
     let bin = env!("CARGO_BIN_EXE_blindfold");
-    let (rsi, rdt, calib) = (free_udp_port(), free_udp_port(), free_tcp_port());
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("insert.json");
+    // Every port is bound by the process that uses it (port 0) and reported on its stderr: the
+    // emulator's sensor ports first, then the PC's streamer port, handed to the emulator's robot.
     let mut emulator = Command::new(bin)
         .args(["emulate", "--geometry", "circular", "--offset", "-0.8,-0.4,0", "--seed", "1"])
-        .args(["--rsi-target", &format!("127.0.0.1:{rsi}")])
-        .args(["--netft-listen", &format!("127.0.0.1:{rdt}")])
-        .args(["--calib-listen", &format!("127.0.0.1:{calib}")])
+        .args(["--rsi-target", "-", "--netft-listen", "127.0.0.1:0", "--calib-listen", "127.0.0.1:0"])
         .args(["--cycle-ms", "2", "--duration-s", "120"])
-        .stdin(Stdio::null())
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Start the PC once the emulated sensor answers (the simulator takes a moment to set up).
-    let t0 = Instant::now();
-    while std::net::TcpStream::connect(("127.0.0.1", calib)).is_err() {
-        assert!(t0.elapsed() < Duration::from_secs(30), "the emulator's calibration service never came up");
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let emulator_log = lines(emulator.stderr.take().unwrap(), "emulate");
+    let sensor = announced(&emulator_log, "Net F/T emulator listening:", Duration::from_secs(30));
+    let (rdt, calib) = sensor
+        .strip_prefix("RDT ")
+        .and_then(|s| s.split_once(", calibration "))
+        .unwrap_or_else(|| panic!("unexpected announcement `{sensor}`"));
+    let (rdt, calib): (SocketAddr, SocketAddr) = (rdt.parse().unwrap(), calib.parse().unwrap());
     let mut insert = Command::new(bin)
-        .args(["insert", "--geometry", "circular", "--cell", "rsi"])
-        .args(["--robot-listen", &format!("127.0.0.1:{rsi}")])
-        .args(["--netft", &format!("127.0.0.1:{rdt}")])
-        .args(["--netft-calib", &format!("127.0.0.1:{calib}")])
+        .args(["insert", "--geometry", "circular", "--cell", "rsi", "--robot-listen", "127.0.0.1:0"])
+        .args(["--netft", &rdt.to_string(), "--netft-calib", &calib.to_string()])
         .args(["--rsi-cycle-ms", "2", "--rsi-max-mm-per-cycle", "0.5", "--rsi-max-deg-per-cycle", "0.5"])
         .args(["--rsi-watchdog-ms", "1000", "--netft-stale-ms", "500"])
         .arg("--json")
         .arg(&json)
         .stdin(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    let insert_log = lines(insert.stderr.take().unwrap(), "insert");
+    let streamer: SocketAddr =
+        announced(&insert_log, "RSI streamer listening on", Duration::from_secs(30)).parse().unwrap();
+    assert_ne!(streamer.port(), 0, "the streamer reports the port it was given");
+    let mut to_robot = emulator.stdin.take().unwrap();
+    writeln!(to_robot, "{streamer}").unwrap();
+    drop(to_robot);
     let inserted = wait(&mut insert, Duration::from_secs(90));
     // With the PC gone, the robot counts late replies and stops after 100: the emulator exits.
     let emulator_ok = wait(&mut emulator, Duration::from_secs(30));
@@ -75,6 +105,24 @@ fn emulate_and_insert_over_rsi_and_netft() {
     let cycles = record["link"]["cycles"].as_u64().unwrap_or_else(|| panic!("no link counters: {record}"));
     assert!(cycles >= record["total_motions"].as_u64().unwrap(), "{record}");
     assert!(record["link"]["missed_cycles"].is_u64(), "{record}");
+}
+
+#[test]
+fn emulate_reads_a_malformed_or_missing_target_from_stdin_as_an_error() {
+    for input in ["not an address\n", ""] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_blindfold"))
+            .args(["emulate", "--rsi-target", "-", "--netft-listen", "127.0.0.1:0", "--calib-listen", "127.0.0.1:0"])
+            .args(["--duration-s", "5"])
+            .stdin(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{input:?}: {stderr}");
+        assert!(stderr.contains("--rsi-target -") && !stderr.contains("panicked"), "{input:?}: {stderr}");
+    }
 }
 
 #[test]

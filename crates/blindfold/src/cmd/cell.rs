@@ -224,7 +224,9 @@ fn open_network_cell(
         range,
         ..NetFtSettings::new(netft)
     };
-    blindfold_cell::open_network(rsi, settings, connect_timeout, sensor, limits)
+    // On stderr, one line a script can wait for (the port, when `--robot-listen` asked for port 0).
+    let announce = |at: std::net::SocketAddr| eprintln!("RSI streamer listening on {at}");
+    blindfold_cell::open_network(rsi, settings, connect_timeout, sensor, limits, announce)
         .with_context(|| format!("opening the hardware cell (robot on {listen}, Net F/T at {netft})"))
 }
 

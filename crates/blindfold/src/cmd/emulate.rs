@@ -32,9 +32,11 @@ pub struct EmulateArgs {
     /// Simulator configuration (TOML, `blindfold_sim::SimConfig`); the defaults when absent.
     #[arg(long, value_name = "FILE.toml")]
     pub sim_config: Option<std::path::PathBuf>,
-    /// Where the PC's RSI streamer listens (the robot sends its datagrams there).
-    #[arg(long, value_name = "127.0.0.1:PORT", required_unless_present = "bench_latency")]
-    pub rsi_target: Option<SocketAddr>,
+    /// Where the PC's RSI streamer listens (the robot sends its datagrams there). `-` reads the
+    /// address from the first line of standard input once the Net F/T emulator is listening, for
+    /// a script that starts the PC on port 0 and passes on the port it reports.
+    #[arg(long, value_name = "127.0.0.1:PORT|-", required_unless_present = "bench_latency")]
+    pub rsi_target: Option<RsiTarget>,
     /// The robot emulator's own address.
     #[arg(long, value_name = "127.0.0.1:PORT", default_value = "127.0.0.1:0")]
     pub rsi_bind: SocketAddr,
@@ -100,6 +102,33 @@ pub struct EmulateArgs {
     pub rt_priority: Option<u8>,
 }
 
+/// Where the robot emulator sends: an address given now, or one read from standard input later.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RsiTarget {
+    /// This address.
+    Addr(SocketAddr),
+    /// The first line of standard input, read after the Net F/T emulator has started.
+    Stdin,
+}
+
+impl std::str::FromStr for RsiTarget {
+    type Err = std::net::AddrParseError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "-" { Ok(RsiTarget::Stdin) } else { s.parse().map(RsiTarget::Addr) }
+    }
+}
+
+/// Reads the RSI target from the first line of standard input.
+fn target_from_stdin() -> anyhow::Result<SocketAddr> {
+    let mut line = String::new();
+    let n = std::io::stdin().read_line(&mut line).context("--rsi-target -: reading standard input")?;
+    if n == 0 {
+        bail!("--rsi-target -: standard input closed before an address was given");
+    }
+    let line = line.trim();
+    line.parse().with_context(|| format!("--rsi-target -: `{line}` on standard input is not an address HOST:PORT"))
+}
+
 fn parse_offset(s: &str) -> anyhow::Result<[f64; 3]> {
     let v: Vec<f64> = s
         .split(',')
@@ -139,7 +168,10 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     if args.bench_latency {
         return bench(&args);
     }
-    let target = loopback("--rsi-target", args.rsi_target.context("--rsi-target is required")?)?;
+    let target = args.rsi_target.context("--rsi-target is required")?;
+    if let RsiTarget::Addr(a) = target {
+        loopback("--rsi-target", a)?;
+    }
     let rsi_bind = loopback("--rsi-bind", args.rsi_bind)?;
     let netft_listen = loopback("--netft-listen", args.netft_listen)?;
     let calib_listen = loopback("--calib-listen", args.calib_listen)?;
@@ -172,6 +204,16 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
         Arc::clone(&cell),
     )
     .context("starting the Net F/T emulator")?;
+    // One line a script can wait for: the sensor answers from here on (its ports, when 0 was asked).
+    eprintln!(
+        "Net F/T emulator listening: RDT {}, calibration {}",
+        sensor.rdt_addr(),
+        sensor.calib_addr().map_or_else(|| "-".into(), |a| a.to_string())
+    );
+    let target = match target {
+        RsiTarget::Addr(a) => a,
+        RsiTarget::Stdin => loopback("--rsi-target", target_from_stdin()?)?,
+    };
     let robot = RobotEmulator::start(
         RobotEmulatorSettings {
             bind: rsi_bind,

@@ -14,6 +14,12 @@ error zone (F >= F_limit or a saturated sensor: the motion that led there is the
 ``truncated`` at the step budget (300 motions). Rewards: -0.01 per motion, +1 on insertion, -1 in the error zone or
 on a fault. ``info`` holds the ground truth (``contact_state``, ``depth_mm``), ``force_n`` (F of eq. 2), the
 ``outcome`` and the counts.
+
+The cell is the one ``blindfold insert`` drives, inside the same safety decorators with the configuration's
+``[safety]`` limits: an action that pushes past a hard force or moment limit, or moves the tool out of the workspace
+box around the approach pose (+-10 mm in x and y, +-60 mm in z, +-15 degrees by default), ends the episode on a cell
+fault, and ``info["fault_kind"]`` says which (``"force-limit"``, ``"workspace-limit"``, ``"motion-limit"``, ...),
+with ``info["fault"]`` the message.
 """
 
 from __future__ import annotations

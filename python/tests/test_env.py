@@ -63,6 +63,31 @@ def test_truncated_at_the_step_budget_and_terminated_when_inserted():
         env.step(5)
 
 
+def test_the_safety_decorators_end_an_episode_that_leaves_the_workspace(repo):
+    """The environment's cell is the CLI's, inside the safety decorators: 0.5 mm steps of X+ leave the +-2.2 mm box of
+    this configuration at the fifth step, which ends the episode on a cell fault that names the limit; the next
+    reset re-arms the cell."""
+    toml = (repo / "configs" / "default.toml").read_text()
+    assert "workspace_mm = [10.0, 10.0, 60.0]" in toml
+    env = PegInHoleEnv(nnc_config=toml.replace("workspace_mm = [10.0, 10.0, 60.0]", "workspace_mm = [2.2, 2.2, 60.0]"))
+    env.reset(seed=1)
+    env.step(4)  # Z+: off the block, into free space
+    outcomes = []
+    for _ in range(10):
+        _, reward, terminated, truncated, info = env.step(0)  # X+
+        outcomes.append(info["outcome"])
+        if terminated or truncated:
+            break
+    assert outcomes == ["running"] * 4 + ["cell_fault"], outcomes
+    assert terminated and not truncated and reward == pytest.approx(-1.01)
+    assert info["fault_kind"] == "workspace-limit" and "workspace" in info["fault"], info
+    assert info["motions"] == 5  # the refused motion is not made (one Z+ and four X+)
+    _, info = env.reset(seed=1)
+    assert info["outcome"] == "running" and "fault_kind" not in info
+    _, _, terminated, _, info = env.step(4)
+    assert not terminated, info
+
+
 def insert_with_cli(cli, repo, tmp_path, profile, geometry, offset, seed, learning):
     out = tmp_path / f"insert-{profile}-{geometry}-{seed}-{learning}.json"
     args = ["insert", "--geometry", geometry, "--offset", ",".join(map(str, offset)), "--seed", seed,

@@ -8,13 +8,19 @@
 //! [`TrialSetup::from_mm_deg`] and the seed, as `blindfold insert` does, so with the same configuration, seed and
 //! offset an agent that makes the controller's motions sees the controller's readings bit for bit.
 //!
+//! The cell is the one `blindfold insert` drives: [`blindfold_cell::open_sim`] opens it inside every safety
+//! decorator with the configuration's `[safety]` limits (hard force and moment limits below saturation, the
+//! workspace box, the largest increment), re-armed at each reset. An agent that pushes past a hard limit or
+//! wanders out of the box ends its episode on a cell fault whose kind `info["fault_kind"]` names
+//! (`"force-limit"`, `"workspace-limit"`, ...), as a real cell would stop it.
+//!
 //! Rewards: `-0.01` per motion, `+1` on insertion, `-1` when the episode ends in the error zone or on a cell
 //! fault. `terminated` on insertion, error zone or fault; `truncated` at the step budget.
 
 use crate::value_error;
-use blindfold_core::safety::{Guarded, Rearm, guard};
+use blindfold_core::safety::Guarded;
 use blindfold_core::{
-    CellError, ForceSensor, Geometry, PoseIncrement, PrimitiveMotion, Robot, SensorSpec, StepSizes, TrialSetup,
+    CellError, FaultKind, ForceSensor, Geometry, PoseIncrement, PrimitiveMotion, Robot, StepSizes, TrialSetup,
     Workcell, Wrench,
 };
 use blindfold_nnc::pattern::{Pattern, PatternError};
@@ -58,13 +64,13 @@ impl Status {
 enum Reading {
     Ok { wrench: Wrench, force: f64, pattern: Pattern },
     Saturated { force: f64 },
-    Fault(String),
+    Fault(FaultKind, String),
 }
 
 /// The engine behind `blindfold.PegInHoleEnv`.
 #[pyclass(module = "blindfold._native")]
 pub struct SimEnv {
-    cell: SimCell,
+    cell: Guarded<SimCell>,
     cfg: NncConfig,
     scaling: Scaling,
     max_steps: usize,
@@ -76,7 +82,7 @@ pub struct SimEnv {
     net_descent: i64,
     motions: usize,
     status: Option<Status>,
-    fault: Option<String>,
+    fault: Option<(FaultKind, String)>,
 }
 
 impl SimEnv {
@@ -88,14 +94,14 @@ impl SimEnv {
                 match self.scaling.pattern(&wrench) {
                     Ok(pattern) => Reading::Ok { wrench, force, pattern },
                     Err(PatternError::OutOfRange { .. }) => Reading::Saturated { force },
-                    Err(e) => Reading::Fault(e.to_string()),
+                    Err(e) => Reading::Fault(FaultKind::InvalidReading, e.to_string()),
                 }
             }
             // As the controller: the true load is at least the saturated component.
             Err(CellError::Saturated { value, range, .. }) => {
                 Reading::Saturated { force: value.abs() / range * self.scaling.force_range_n() }
             }
-            Err(e) => Reading::Fault(e.to_string()),
+            Err(e) => Reading::Fault(e.kind(), e.to_string()),
         }
     }
 
@@ -110,8 +116,8 @@ impl SimEnv {
                 (self.force, self.saturated) = (force, true);
                 Some(Status::ErrorZone)
             }
-            Reading::Fault(e) => {
-                self.fault = Some(e);
+            Reading::Fault(kind, e) => {
+                self.fault = Some((kind, e));
                 Some(Status::CellFault)
             }
         }
@@ -127,7 +133,7 @@ impl SimEnv {
             match self.cell.read_wrench() {
                 Ok(w) => self.bias = w,
                 Err(e) => {
-                    self.fault = Some(format!("tare: {e}"));
+                    self.fault = Some((e.kind(), format!("tare: {e}")));
                     self.status = Some(Status::CellFault);
                     return Ok(());
                 }
@@ -163,7 +169,7 @@ impl SimEnv {
         let (extra, status) = if self.saturated || selection::is_error(&sel, self.force) {
             end(Status::ErrorZone)
         } else if let Err(e) = self.cell.move_relative(&increment(motion, fraction, self.cfg.steps())) {
-            self.fault = Some(format!("move {motion}: {e}"));
+            self.fault = Some((e.kind(), format!("move {motion}: {e}")));
             end(Status::CellFault)
         } else {
             self.motions += 1;
@@ -190,24 +196,13 @@ impl SimEnv {
         &self.cfg
     }
 
-    /// The cell set up for the trial `setup` as `blindfold insert` opens and sets up its simulator: inside every
-    /// safety decorator with the configuration's `[safety]` limits (re-armed at each trial), after checking that
-    /// the controller's sensor is the simulator's (what `blindfold_cell::open_sim` does). The environment's own
-    /// episode is over: `step` needs a `reset` after this.
-    pub(crate) fn guarded_trial(&mut self, setup: &TrialSetup) -> Result<Guarded<&mut SimCell>, String> {
+    /// The cell set up for the trial `setup` as `blindfold insert` sets up its simulator (the environment's
+    /// cell, inside every safety decorator, re-armed by the new trial). The environment's own episode is over:
+    /// `step` needs a `reset` after this.
+    pub(crate) fn guarded_trial(&mut self, setup: &TrialSetup) -> Result<&mut Guarded<SimCell>, String> {
         self.status = None;
-        let sim_sensor = self.cell.config().sensor.spec();
-        SensorSpec::agree(
-            "the controller's [sensor]",
-            &self.cfg.sensor_spec(),
-            "the simulator's [sensor]",
-            &sim_sensor,
-        )
-        .map_err(|e| e.to_string())?;
-        let mut cell = guard(&mut self.cell, self.cfg.safety(), &sim_sensor, Rearm::EachTrial)
-            .map_err(|e| format!("safety limits: {e}"))?;
-        cell.begin_trial(setup).map_err(|e| format!("setting up the trial: {e}"))?;
-        Ok(cell)
+        self.cell.begin_trial(setup).map_err(|e| format!("setting up the trial: {e}"))?;
+        Ok(&mut self.cell)
     }
 
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -225,8 +220,9 @@ impl SimEnv {
         d.set_item("saturated", self.saturated)?;
         d.set_item("net_descent", self.net_descent)?;
         d.set_item("motions", self.motions)?;
-        if let Some(f) = &self.fault {
+        if let Some((kind, f)) = &self.fault {
             d.set_item("fault", f)?;
+            d.set_item("fault_kind", kind.name())?;
         }
         Ok(d)
     }
@@ -269,7 +265,9 @@ impl SimEnv {
         if max_steps == 0 {
             return Err(value_error("max_steps must be at least 1"));
         }
-        let cell = SimCell::new(sim).map_err(value_error)?;
+        // As `blindfold insert` opens it: the controller's sensor checked against the simulator's, the limits
+        // validated, every safety decorator around the simulator.
+        let cell = blindfold_cell::open_sim(sim, &cfg.sensor_spec(), cfg.safety()).map_err(value_error)?;
         Ok(SimEnv {
             cell,
             scaling: Scaling::new(cfg.sensor()),

@@ -6,7 +6,8 @@
 //! - [`artmap`]: the input scaling (min/max per feature, learned in Python's `fit`), training and batch
 //!   prediction of [`fuzzy_artmap::SimplifiedArtmap`] and [`fuzzy_artmap::FuzzyArtmap`] on whole numpy arrays, with
 //!   the GIL released, and the library's JSON (with the estimator's data in the envelope's `metadata` member).
-//! - [`env`](mod@env): one step of the simulated cell as the controller sees it: [`blindfold_sim::SimCell`] set up with
+//! - [`env`](mod@env): one step of the simulated cell as the controller sees it: [`blindfold_sim::SimCell`] inside the safety
+//!   decorators ([`blindfold_cell::open_sim`]), set up with
 //!   [`blindfold_core::TrialSetup::from_mm_deg`] exactly as `blindfold insert` does, the reading scaled with
 //!   [`blindfold_nnc::Scaling`], the end condition and the error zone of [`blindfold_nnc::Controller::insert`].
 //! - [`nnc`]: the controller's own decision policy ([`Policy`]: the paper's NNC or the default exploring

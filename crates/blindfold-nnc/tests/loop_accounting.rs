@@ -1,0 +1,195 @@
+//! The insertion loop's bookkeeping with scripted cells: the tare it subtracts, the force it
+//! estimates from a saturated component, the settle delay it waits, the processing time it
+//! charges when a motion or a reading fails, and the one error step it records.
+
+use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
+use blindfold_core::record::{Outcome, Zone};
+use blindfold_core::{CellError, FaultKind, ForceSensor, Geometry, PoseIncrement, Robot, SplitCell, Wrench};
+use blindfold_nnc::config::RawConfig;
+use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb};
+use std::time::{Duration, Instant};
+
+fn meta() -> InsertionMeta {
+    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: false, seed: 1 }
+}
+
+/// The paper's controller with `edit` made to its file form.
+fn paper_with(edit: impl FnOnce(&mut RawConfig)) -> NncConfig {
+    let mut raw = NncConfig::paper().to_raw();
+    edit(&mut raw);
+    NncConfig::from_raw(raw).unwrap()
+}
+
+fn knowledge(cfg: &NncConfig) -> Knowledge {
+    Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap()
+}
+
+/// A sensor whose `n`-th reading (0-based) is `f(n)`.
+struct FnSensor<F: FnMut(usize) -> Result<Wrench, CellError>> {
+    f: F,
+    n: usize,
+}
+
+impl<F: FnMut(usize) -> Result<Wrench, CellError>> ForceSensor for FnSensor<F> {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        let r = (self.f)(self.n);
+        self.n += 1;
+        r
+    }
+}
+
+/// A robot that fails every motion (a drive disabled under the controller).
+struct BrokenRobot;
+
+impl Robot for BrokenRobot {
+    fn move_relative(&mut self, _: &PoseIncrement) -> Result<(), CellError> {
+        Err(CellError::RobotFault("drive disabled".into()))
+    }
+}
+
+#[test]
+fn the_controller_keeps_the_configuration_it_was_given() {
+    let cfg = paper_with(|r| r.insertion.step_budget = Some(170));
+    assert_ne!(cfg, NncConfig::default());
+    assert_eq!(Controller::new(cfg).config(), &cfg);
+}
+
+#[test]
+fn the_tare_is_subtracted_from_every_reading() {
+    let cfg = paper_with(|r| {
+        r.sensor.tare = Some(true);
+        (r.insertion.step_budget, r.insertion.end_condition_z_steps) = (Some(3), Some(3));
+    });
+    assert!(cfg.sensor().tare());
+    let offset = Wrench::new([1.5, -2.0, 3.0], [0.05, -0.02, 0.01]);
+    let load = Wrench::new([0.0, 0.0, 4.0], [0.0; 3]);
+    // The tare reading, then the same offset with a contact load on it.
+    let sensor = ScriptedSensor::new(vec![offset, offset, offset + load]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let c = Controller::new(cfg);
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let first = &run.trace[0];
+    // Zero load before the first motion, the load alone after it (the tool length shifts moments
+    // only, and there are no forces in x and y here).
+    assert_eq!(first.wrench_before, Wrench::ZERO);
+    let after = first.wrench_after.unwrap();
+    assert!((after.fz_n - 4.0).abs() < 1e-12 && after.fx_n == 0.0 && after.fy_n == 0.0, "{after:?}");
+    assert!((first.force_after.unwrap() - c.scaling().force(&after)).abs() < 1e-12);
+}
+
+#[test]
+fn a_saturated_reading_is_charged_the_force_it_shows_at_least() {
+    let cfg = NncConfig::paper();
+    let c = Controller::new(cfg);
+    let r_f = c.scaling().force_range_n();
+    // A sensor with a 100 N range in fz reading 80 N: the load is at least 80 / 100 of the range R_f.
+    let sensor = FnSensor {
+        f: |n| {
+            if n == 0 {
+                Ok(Wrench::ZERO)
+            } else {
+                Err(CellError::Saturated { component: "fz", value: -80.0, range: 100.0 })
+            }
+        },
+        n: 0,
+    };
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let want = 0.8 * r_f;
+    assert!(
+        matches!(run.outcome, Outcome::ErrorZone { force, .. } if (force - want).abs() < 1e-12),
+        "{:?}",
+        run.outcome
+    );
+    assert_eq!(run.trace.last().unwrap().force_after, Some(run.peak_force_n));
+    assert!((run.peak_force_n - want).abs() < 1e-12);
+}
+
+#[test]
+fn a_saturated_tare_reading_is_charged_the_force_it_shows_at_least() {
+    let cfg = paper_with(|r| r.sensor.tare = Some(true));
+    let c = Controller::new(cfg);
+    let r_f = c.scaling().force_range_n();
+    let sensor = FnSensor { f: |_| Err(CellError::Saturated { component: "fx", value: 150.0, range: 120.0 }), n: 0 };
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let want = 1.25 * r_f;
+    assert!(
+        matches!(run.outcome, Outcome::ErrorZone { force, .. } if (force - want).abs() < 1e-12),
+        "{:?}",
+        run.outcome
+    );
+    assert!(cell.robot.moves.is_empty());
+    assert!((run.peak_force_n - want).abs() < 1e-12);
+}
+
+#[test]
+fn an_error_zone_after_a_motion_is_recorded_once() {
+    let cfg = NncConfig::paper();
+    let c = Controller::new(cfg);
+    let limit = cfg.selection().force_limit_n;
+    let sensor = ScriptedSensor::new(vec![Wrench::ZERO, Wrench::new([0.0, 0.0, limit * 1.2], [0.0; 3])]);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    assert!(matches!(run.outcome, Outcome::ErrorZone { .. }), "{:?}", run.outcome);
+    let errors = run.trace.iter().filter(|s| s.zone == Zone::Error).count();
+    assert_eq!((run.trace.len(), errors), (1, 1), "{:#?}", run.trace);
+    assert!(run.trace[0].motion.is_some(), "the error step is the motion that led there");
+}
+
+#[test]
+fn the_settle_delay_is_waited_after_every_motion() {
+    let cfg = paper_with(|r| {
+        r.motion.settle_delay_s = Some(0.03);
+        (r.insertion.step_budget, r.insertion.end_condition_z_steps) = (Some(4), Some(4));
+    });
+    let c = Controller::new(cfg);
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![Wrench::ZERO]) };
+    let t0 = Instant::now();
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let took = t0.elapsed();
+    assert_eq!(run.total_motions, 4);
+    // A sleep lasts at least what it was asked for: four motions, four delays.
+    assert!(took >= Duration::from_millis(120), "{took:?}");
+}
+
+#[test]
+fn a_failed_motion_ends_the_run_as_a_typed_cell_fault_with_the_decision_charged() {
+    let cfg = NncConfig::paper();
+    let c = Controller::new(cfg);
+    let mut cell = SplitCell { robot: BrokenRobot, sensor: ScriptedSensor::new(vec![Wrench::ZERO]) };
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    match &run.outcome {
+        Outcome::CellFault(f) => {
+            assert_eq!(f.kind, FaultKind::RobotFault);
+            assert!(f.message.starts_with("move ") && f.message.contains("drive disabled"), "{}", f.message);
+        }
+        o => panic!("{o:?}"),
+    }
+    assert_eq!((run.total_motions, run.trace.len()), (0, 0));
+    // The decision was made before the motion failed: its time is the controller's.
+    assert!(run.processing_time > Duration::ZERO);
+}
+
+#[test]
+fn a_failed_reading_after_a_motion_ends_the_run_with_that_step_recorded() {
+    let cfg = NncConfig::paper();
+    let c = Controller::new(cfg);
+    let sensor = FnSensor {
+        f: |n| {
+            if n == 0 {
+                Ok(Wrench::ZERO)
+            } else {
+                Err(CellError::SensorStale { what: "no datagram".into(), stale_ms: 120 })
+            }
+        },
+        n: 0,
+    };
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
+    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    assert!(matches!(&run.outcome, Outcome::CellFault(f) if f.kind == FaultKind::SensorStale), "{:?}", run.outcome);
+    assert_eq!((run.total_motions, run.trace.len(), cell.robot.moves.len()), (1, 1, 1));
+    assert!(run.trace[0].wrench_after.is_none());
+    assert!(run.processing_time > Duration::ZERO);
+    assert!((run.trace[0].processing_time_s - run.processing_time.as_secs_f64()).abs() < 1e-12);
+}

@@ -193,3 +193,37 @@ fn a_failed_reading_after_a_motion_ends_the_run_with_that_step_recorded() {
     assert!(run.processing_time > Duration::ZERO);
     assert!((run.trace[0].processing_time_s - run.processing_time.as_secs_f64()).abs() < 1e-12);
 }
+
+/// A cell that records the increments it is given on their way to `inner`.
+struct Recording<C> {
+    inner: C,
+    moves: Vec<PoseIncrement>,
+}
+
+impl<C: Robot> Robot for Recording<C> {
+    fn move_relative(&mut self, increment: &PoseIncrement) -> Result<(), CellError> {
+        self.moves.push(*increment);
+        self.inner.move_relative(increment)
+    }
+}
+
+impl<C: ForceSensor> ForceSensor for Recording<C> {
+    fn read_wrench(&mut self) -> Result<Wrench, CellError> {
+        self.inner.read_wrench()
+    }
+}
+
+#[test]
+fn the_path_length_is_the_sum_of_the_commanded_translations() {
+    use blindfold_core::{TrialSetup, Workcell};
+    let cfg = NncConfig::default();
+    let mut sim = blindfold_sim::SimCell::new(blindfold_sim::SimConfig::default()).unwrap();
+    sim.begin_trial(&TrialSetup::from_mm_deg(Geometry::Square, [-2.5, -2.5], 0.0, 1)).unwrap();
+    let mut cell = Recording { inner: sim, moves: Vec::new() };
+    let run = Controller::new(cfg).insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let moved = |axis: usize| cell.moves.iter().any(|m| m.translation_m()[axis] != 0.0);
+    assert!(moved(0) && moved(1) && moved(2), "the run moved along every axis");
+    let want: f64 = cell.moves.iter().map(|m| m.translation_m().iter().map(|d| d * d).sum::<f64>().sqrt()).sum();
+    assert_eq!(run.total_motions, cell.moves.len());
+    assert!((run.path_length_m - want).abs() < 1e-12, "{} vs {want}", run.path_length_m);
+}

@@ -227,3 +227,69 @@ fn the_path_length_is_the_sum_of_the_commanded_translations() {
     assert_eq!(run.total_motions, cell.moves.len());
     assert!((run.path_length_m - want).abs() < 1e-12, "{} vs {want}", run.path_length_m);
 }
+
+/// A policy that plays a fixed list of actions (then repeats the last), learning nothing.
+struct Scripted {
+    actions: Vec<blindfold_nnc::policy::Action>,
+    at: usize,
+}
+
+impl blindfold_nnc::policy::Policy for Scripted {
+    fn name(&self) -> &'static str {
+        "scripted"
+    }
+    fn begin(&mut self, _: &InsertionMeta) {
+        self.at = 0;
+    }
+    fn decide(
+        &mut self,
+        _: &blindfold_nnc::policy::Observation,
+        _: &blindfold_nnc::policy::StepContext,
+    ) -> Result<blindfold_nnc::policy::Action, blindfold_nnc::policy::PolicyError> {
+        let a = self.actions[self.at.min(self.actions.len() - 1)];
+        self.at += 1;
+        Ok(a)
+    }
+    fn learn(
+        &mut self,
+        _: &blindfold_nnc::policy::Transition<'_>,
+    ) -> Result<blindfold_nnc::policy::Learned, blindfold_nnc::policy::PolicyError> {
+        Ok(blindfold_nnc::policy::Learned { verdict: blindfold_nnc::selection::Verdict::LearningOff, pair: None })
+    }
+}
+
+fn action(
+    motion: blindfold_core::PrimitiveMotion,
+    step_fraction: f64,
+    free: Option<PoseIncrement>,
+) -> blindfold_nnc::policy::Action {
+    blindfold_nnc::policy::Action { motion, step_fraction, category: None, rank: 0, refined: false, free }
+}
+
+/// Runs `policy` on a free-space cell with an end condition of `target` net Z- steps.
+fn run_scripted(policy: &mut Scripted, target: usize) -> blindfold_nnc::InsertionRun {
+    let cfg = paper_with(|r| (r.insertion.step_budget, r.insertion.end_condition_z_steps) = (Some(100), Some(target)));
+    let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![Wrench::ZERO]) };
+    Controller::new(cfg).insert_with(&mut cell, policy, &meta()).unwrap()
+}
+
+#[test]
+fn a_primitive_z_step_counts_one_step_of_descent_whatever_its_fraction() {
+    use blindfold_core::PrimitiveMotion::ZMinus;
+    // Half steps of Z-: each is one step of the end condition, as the paper counts primitives.
+    let run = run_scripted(&mut Scripted { actions: vec![action(ZMinus, 0.5, None)], at: 0 }, 4);
+    assert_eq!((run.outcome.clone(), run.total_motions), (Outcome::Inserted, 4));
+}
+
+#[test]
+fn a_free_increment_descends_by_its_commanded_z_in_whole_steps() {
+    use blindfold_core::PrimitiveMotion::ZMinus;
+    let steps = NncConfig::paper().steps().linear_m();
+    // Twelfths of a step straight down: 24 make two steps, though their sum is a hair short of it in
+    // floating point; the loop's rounding allowance counts it whole.
+    let twelfth = PoseIncrement::from_components([0.0, 0.0, -steps / 12.0, 0.0, 0.0, 0.0]);
+    let sum = (0..24).fold(0.0, |z, _| z - steps / 12.0);
+    assert!(-sum / steps < 2.0, "the case the allowance is for");
+    let run = run_scripted(&mut Scripted { actions: vec![action(ZMinus, 1.0, Some(twelfth))], at: 0 }, 2);
+    assert_eq!((run.outcome.clone(), run.total_motions), (Outcome::Inserted, 24));
+}

@@ -231,8 +231,10 @@ impl FuzzyArtmap {
                 let mut changed = la.changed || lb.changed;
                 if la.newly_committed {
                     self.map.push(Some(lb.category)); // w^ab = y^b ∧ 1 = e_K
-                } else if self.map[la.category] != Some(lb.category) {
-                    self.map[la.category] = None; // w^ab = e_K ∧ e_K' = 0 (rho_ab = 0 only)
+                } else if self.map[la.category].is_some_and(|k| k != lb.category) {
+                    // w^ab = e_K ∧ e_K' = 0 (rho_ab = 0 only). Once 0 it stays 0: clearing it again is no change,
+                    // or a batch with a cleared map field could never converge.
+                    self.map[la.category] = None;
                     changed = true;
                 }
                 Ok(Step {
@@ -285,8 +287,8 @@ impl FuzzyArtmap {
                         e.committed += usize::from(s.outcome.art_b_new());
                     }
                     Err(x) => {
+                        // The error is the result: this epoch's counters are never reported.
                         err = Some(x);
-                        e.overflows += 1;
                         return e;
                     }
                 }

@@ -179,8 +179,8 @@ impl SimplifiedArtmap {
                         e.add(new, changed, vig, mt, o.overflowed());
                     }
                     Err(x) => {
+                        // The error is the result: this epoch's counters are never reported.
                         err = Some(x);
-                        e.overflows += 1;
                         return e;
                     }
                 }

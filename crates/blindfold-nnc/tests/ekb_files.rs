@@ -251,3 +251,18 @@ fn a_schema_1_file_is_migrated_on_read_and_its_network_still_checked() {
     std::fs::write(&path, &bytes).unwrap();
     assert!(matches!(Ekb::load(&path), Err(EkbError::Truncated { .. })));
 }
+
+/// The EKB and the configuration agree to a relative 1e-9 (the same decimal read twice), and no further: the
+/// tolerance scales with the value.
+#[test]
+fn parameters_agree_to_a_relative_tolerance_of_1e_9() {
+    let base = cfg("[network]\nrho_b = 0.5\n");
+    let e = Ekb::new(0, Knowledge::from_pkb(&Pkb::shipped().unwrap(), base.network()).unwrap(), &base);
+    assert!(e.differences(&base).is_empty());
+    // 0.5 * (1 + 2e-10): the same number.
+    assert!(e.differences(&cfg("[network]\nrho_b = 0.5000000001\n")).is_empty());
+    // 0.5 * (1 + 2e-9): another.
+    let d = e.differences(&cfg("[network]\nrho_b = 0.500000001\n"));
+    assert_eq!(d.len(), 1, "{d:?}");
+    assert_eq!((d[0].key, d[0].ekb, d[0].config), ("network.rho_b", 0.5, 0.500000001));
+}

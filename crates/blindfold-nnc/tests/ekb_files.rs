@@ -207,6 +207,22 @@ fn retraining_carries_the_pairs_over_to_the_new_parameters() {
     let ratio = NncConfig::default().sensor().force_range_n() / 100.0;
     assert!((p_new[0] - (0.5 + (p_old[0] - 0.5) * ratio)).abs() < 1e-12);
     assert_eq!(p_new[3], p_old[3], "moments keep their (unchanged) range");
+    // Every pair, the PKB's with their moments included: forces re-scaled, moments as they were.
+    let mut moments_seen = 0;
+    for (o, n) in old
+        .knowledge
+        .pkb()
+        .iter()
+        .chain(old.knowledge.learned())
+        .zip(new.knowledge.pkb().iter().chain(new.knowledge.learned()))
+    {
+        for i in 0..3 {
+            assert!((n.pattern[i] - (0.5 + (o.pattern[i] - 0.5) * ratio)).abs() < 1e-12, "{:?} -> {:?}", o, n);
+        }
+        assert_eq!(n.pattern[3..], o.pattern[3..], "{o:?} -> {n:?}");
+        moments_seen += o.pattern[3..].iter().filter(|&&m| m != 0.5).count();
+    }
+    assert!(moments_seen > 0, "some pair carries a moment");
     new.save(&path).unwrap();
     assert!(Ekb::load_for(&path, &other).unwrap().is_some());
     // A tool point elsewhere cannot be carried over from patterns alone.

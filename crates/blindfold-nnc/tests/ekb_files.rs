@@ -282,3 +282,18 @@ fn parameters_agree_to_a_relative_tolerance_of_1e_9() {
     assert_eq!(d.len(), 1, "{d:?}");
     assert_eq!((d[0].key, d[0].ekb, d[0].config), ("network.rho_b", 0.5, 0.500000001));
 }
+
+/// Only a missing file means "no EKB yet": a path that cannot be looked at is an error, not a fresh start from
+/// the PKB that would later overwrite it.
+#[test]
+fn a_path_that_cannot_be_read_is_an_error_not_a_missing_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("plain-file");
+    std::fs::write(&file, b"not a directory").unwrap();
+    let under_a_file = file.join("ekb.json");
+    match Ekb::load_if_exists(&under_a_file) {
+        Err(EkbError::Io { path, .. }) => assert_eq!(path, under_a_file),
+        other => panic!("expected an I/O error, got {other:?}"),
+    }
+    assert!(Ekb::load_if_exists(&dir.path().join("absent.json")).unwrap().is_none());
+}

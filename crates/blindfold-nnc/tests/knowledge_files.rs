@@ -1,0 +1,65 @@
+//! The PKB file and the knowledge built from it: what is written reads back, a PKB scaled for another sensor is
+//! refused, and what a learned pair carries (its step fraction, its depth) stays with its category.
+
+use blindfold_core::record::Provenance;
+use blindfold_core::{Geometry, PrimitiveMotion};
+use blindfold_nnc::knowledge::KnowledgeError;
+use blindfold_nnc::{Knowledge, NncConfig, Pkb};
+
+fn sensor(force_n: f64, torque_nm: f64) -> NncConfig {
+    NncConfig::from_toml_str(&format!("[sensor]\nforce_range_n = {force_n:e}\ntorque_range_nm = {torque_nm:e}\n"))
+        .unwrap()
+}
+
+#[test]
+fn a_written_pkb_reads_back_as_the_same_pkb() {
+    let pkb = Pkb::shipped().unwrap();
+    let text = pkb.to_json();
+    assert!(text.ends_with("}\n") && text.lines().count() > 12, "pretty JSON, one line at the end");
+    assert_eq!(Pkb::from_json(&text, "written").unwrap(), pkb);
+}
+
+#[test]
+fn a_pkb_scaled_for_another_sensor_is_refused_naming_both_ranges() {
+    let pkb = Pkb::shipped().unwrap();
+    let (f, t) = (pkb.force_range_n, pkb.torque_range_nm);
+    assert!(pkb.check_scaling(sensor(f, t).sensor(), "shipped").is_ok());
+    // Within the tolerance (relative 1e-6): the same sensor written with fewer digits.
+    assert!(pkb.check_scaling(sensor(f * (1.0 + 5e-7), t * (1.0 - 5e-7)).sensor(), "shipped").is_ok());
+    for (cf, ct) in [(f * (1.0 + 3e-6), t), (f, t * (1.0 + 3e-6)), (f * 1.5, t * 1.5)] {
+        match pkb.check_scaling(sensor(cf, ct).sensor(), "my.json") {
+            Err(KnowledgeError::ScalingMismatch { origin, pkb_force_n, pkb_torque_nm, force_n, torque_nm }) => {
+                assert_eq!(origin, "my.json");
+                assert_eq!((pkb_force_n, pkb_torque_nm), (f, t));
+                assert!((force_n - cf).abs() <= 1e-12 * cf && (torque_nm - ct).abs() <= 1e-12 * ct);
+            }
+            other => panic!("({cf}, {ct}): expected a scaling mismatch, got {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_learned_pair_keeps_its_step_fraction_and_depth_with_its_category_through_retraining() {
+    let cfg = NncConfig::default();
+    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let provenance = Provenance::Learned { insertion: 3, geometry: Geometry::Square, step: 9 };
+    let p = [0.62, 0.41, 0.55, 0.5, 0.47, 0.5];
+    let t = k.learn_sized(p, PrimitiveMotion::YMinus, 0.25, Some(7), provenance).unwrap();
+    let c = t.category.expect("learned");
+    assert!(t.new_category && !k.is_pkb_category(c), "a category of its own: {t:?}");
+    for k in [k.clone(), k.retrained(cfg.network()).unwrap()] {
+        assert_eq!((k.step_fraction(c), k.depth_steps(c)), (0.25, Some(7)));
+        // The PKB's categories carry neither.
+        assert_eq!((k.step_fraction(0), k.depth_steps(0)), (1.0, None));
+    }
+}
+
+#[test]
+fn knowledge_written_before_the_pkb_count_was_recorded_counts_twelve_pkb_categories() {
+    let cfg = NncConfig::default();
+    let k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut v = serde_json::to_value(&k).unwrap();
+    assert!(v.as_object_mut().unwrap().remove("pkb_categories").is_some());
+    let old: Knowledge = serde_json::from_value(v).unwrap();
+    assert!(old.is_pkb_category(11) && !old.is_pkb_category(12));
+}

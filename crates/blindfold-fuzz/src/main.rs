@@ -39,7 +39,7 @@ struct Args {
     /// Only these targets (comma-separated); all when absent.
     #[arg(long, value_delimiter = ',')]
     target: Vec<String>,
-    /// An input slower than this fails, ms.
+    /// An input slower than this fails, ms (its fastest of three runs: one preemption is not the input's cost).
     #[arg(long, default_value_t = 100)]
     max_ms: u64,
     /// No progress for this long is a hang: the run ends with the input, s.
@@ -116,12 +116,12 @@ fn main() -> std::process::ExitCode {
     let mut failed = 0usize;
     let started = Instant::now();
     println!(
-        "{:<12} {:>9} {:>8} {:>6} {:>6} {:>6} {:>9} {:>8}",
-        "target", "inputs", "accepted", "panics", "slow", "props", "max ms", "time s"
+        "{:<12} {:>9} {:>8} {:>6} {:>6} {:>6} {:>9} {:>8} {:>8}",
+        "target", "inputs", "accepted", "panics", "slow", "props", "max ms", "time s", "retimed"
     );
     for t in all.iter().filter(|t| args.target.is_empty() || args.target.iter().any(|n| n == t.name)) {
         let mut rng = mutate::Rng::new(args.seed ^ crc32fast::hash(t.name.as_bytes()) as u64);
-        let (mut panics, mut slow, mut props, mut accepted) = (0u64, 0u64, 0u64, 0u64);
+        let (mut panics, mut slow, mut props, mut accepted, mut retimed) = (0u64, 0u64, 0u64, 0u64, 0u64);
         let mut max = Duration::ZERO;
         let t0 = Instant::now();
         for i in 0..args.count {
@@ -137,7 +137,17 @@ fn main() -> std::process::ExitCode {
             }
             let s = Instant::now();
             let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| (t.run)(&input)));
-            let took = s.elapsed();
+            let mut took = s.elapsed();
+            // An input's cost is what it takes when the process runs: one preemption on a busy machine
+            // is not the parser's. A slow input is timed twice more and keeps its fastest time.
+            if took > limit && matches!(outcome, Ok(Ok(_))) {
+                for _ in 0..2 {
+                    let s = Instant::now();
+                    let _ = std::panic::catch_unwind(AssertUnwindSafe(|| (t.run)(&input)));
+                    took = took.min(s.elapsed());
+                }
+                retimed += u64::from(took <= limit);
+            }
             current.done.fetch_add(1, Ordering::Relaxed);
             max = max.max(took);
             let finding = match outcome {
@@ -170,7 +180,7 @@ fn main() -> std::process::ExitCode {
             }
         }
         println!(
-            "{:<12} {:>9} {:>8} {:>6} {:>6} {:>6} {:>9.2} {:>8.1}",
+            "{:<12} {:>9} {:>8} {:>6} {:>6} {:>6} {:>9.2} {:>8.1} {:>8}",
             t.name,
             args.count,
             accepted,
@@ -178,7 +188,8 @@ fn main() -> std::process::ExitCode {
             slow,
             props,
             max.as_secs_f64() * 1e3,
-            t0.elapsed().as_secs_f64()
+            t0.elapsed().as_secs_f64(),
+            retimed
         );
         let _ = std::io::stdout().flush();
     }

@@ -63,3 +63,62 @@ fn knowledge_written_before_the_pkb_count_was_recorded_counts_twelve_pkb_categor
     let old: Knowledge = serde_json::from_value(v).unwrap();
     assert!(old.is_pkb_category(11) && !old.is_pkb_category(12));
 }
+
+/// Knowledge with one learned category of its own (X+ relieving a push of +fx); returns it and the category.
+fn with_learned() -> (Knowledge, usize) {
+    let cfg = NncConfig::default();
+    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 4 };
+    let t = k.learn([0.7, 0.5, 0.6, 0.5, 0.5, 0.5], PrimitiveMotion::XPlus, provenance).unwrap();
+    assert!(t.new_category);
+    (k, t.category.unwrap())
+}
+
+#[test]
+fn recalls_are_counted_per_category_and_only_for_categories_that_exist() {
+    let (mut k, c) = with_learned();
+    for helped in [true, false, false, true, false] {
+        k.record_recall(c, helped);
+    }
+    let s = k.recall_stats(c);
+    assert_eq!((s.helped, s.misled), (2, 3));
+    let other = k.recall_stats(0);
+    assert_eq!((other.helped, other.misled), (0, 0), "another category's count is its own");
+    k.record_recall(k.categories() + 5, true);
+    let beyond = k.recall_stats(k.categories() + 5);
+    assert_eq!((beyond.helped, beyond.misled), (0, 0), "no such category: nothing recorded");
+}
+
+#[test]
+fn a_learned_category_is_pruned_once_it_misled_often_enough_and_more_than_it_helped() {
+    let (mut k, c) = with_learned();
+    assert!(!k.is_pkb_category(c) && k.is_pkb_category(0));
+    let min_failures = 3;
+    k.record_recall(c, true);
+    k.record_recall(c, true);
+    k.record_recall(c, false);
+    k.record_recall(c, false);
+    assert!(!k.is_pruned(c, min_failures), "misled 2 < min_failures");
+    k.record_recall(c, false);
+    assert!(k.is_pruned(c, min_failures), "misled 3 of 5");
+    k.record_recall(c, true);
+    assert!(!k.is_pruned(c, min_failures), "misled 3, helped 3: not more often than it helped");
+    // A PKB category is never pruned, however it did.
+    for _ in 0..10 {
+        k.record_recall(0, false);
+    }
+    assert!(!k.is_pruned(0, min_failures));
+}
+
+#[test]
+fn the_load_sign_check_leaves_the_insertion_axis_and_unknown_categories_alone() {
+    let (k, c) = with_learned();
+    // The category's box lies on the +fx side: a -fx reading disagrees along X, a +fx one agrees.
+    let input = |fx: f64, fz: f64| [fx, 0.5, fz, 0.5, 0.5, 0.5];
+    assert!(k.load_sign_agrees_input(c, PrimitiveMotion::XPlus, &input(0.7, 0.6)));
+    assert!(!k.load_sign_agrees_input(c, PrimitiveMotion::XPlus, &input(0.3, 0.6)));
+    // Its box is on the +fz side too, yet a motion along Z is never checked: eq. 1 never learns one.
+    assert!(k.load_sign_agrees_input(c, PrimitiveMotion::ZMinus, &input(0.7, 0.3)));
+    // No such category: nothing to disagree with.
+    assert!(k.load_sign_agrees_input(k.categories() + 1, PrimitiveMotion::XPlus, &input(0.3, 0.6)));
+}

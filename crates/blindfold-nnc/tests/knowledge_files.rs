@@ -122,3 +122,42 @@ fn the_load_sign_check_leaves_the_insertion_axis_and_unknown_categories_alone() 
     // No such category: nothing to disagree with.
     assert!(k.load_sign_agrees_input(k.categories() + 1, PrimitiveMotion::XPlus, &input(0.3, 0.6)));
 }
+
+#[test]
+fn knowledge_reports_its_pairs_categories_and_input_encoding() {
+    let pkb = Pkb::shipped().unwrap();
+    let direction = NncConfig::from_toml_str("[network]\ninput = \"direction\"\n").unwrap();
+    for cfg in [NncConfig::default(), direction] {
+        let mut k = Knowledge::from_pkb(&pkb, cfg.network()).unwrap();
+        assert_eq!(k.input(), cfg.network().input);
+        assert_eq!(k.pkb(), &pkb.records()[..]);
+        assert_eq!(k.categories(), 12);
+        let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 2 };
+        let t = k.learn([0.71, 0.33, 0.62, 0.5, 0.44, 0.5], PrimitiveMotion::YMinus, provenance).unwrap();
+        assert!(t.new_category);
+        assert_eq!((k.categories(), k.learned().len(), k.pkb().len()), (13, 1, 12));
+    }
+    let direction = NncConfig::from_toml_str("[network]\ninput = \"direction\"\n").unwrap();
+    assert_ne!(direction.network().input, NncConfig::default().network().input);
+}
+
+#[test]
+fn a_box_that_touches_zero_load_on_the_motions_axis_agrees_with_every_reading() {
+    let cfg = NncConfig::default();
+    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 4 };
+    // fx exactly 0.5 (no load along X) when X- was learned, and the same for fy with Y+.
+    for (pattern, motion, axis) in [
+        ([0.5, 0.31, 0.64, 0.5, 0.5, 0.5], PrimitiveMotion::XMinus, 0),
+        ([0.29, 0.5, 0.66, 0.5, 0.5, 0.5], PrimitiveMotion::YPlus, 1),
+    ] {
+        let t = k.learn(pattern, motion, provenance.clone()).unwrap();
+        assert!(t.new_category, "a box of its own: the point pattern");
+        let c = t.category.unwrap();
+        for x in [0.2, 0.5, 0.8] {
+            let mut input = pattern;
+            input[axis] = x;
+            assert!(k.load_sign_agrees_input(c, motion, &input), "{motion} at {x}");
+        }
+    }
+}

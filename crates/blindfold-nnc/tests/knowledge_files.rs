@@ -119,6 +119,16 @@ fn the_load_sign_check_leaves_the_insertion_axis_and_unknown_categories_alone() 
     assert!(!k.load_sign_agrees_input(c, PrimitiveMotion::XPlus, &input(0.3, 0.6)));
     // Its box is on the +fz side too, yet a motion along Z is never checked: eq. 1 never learns one.
     assert!(k.load_sign_agrees_input(c, PrimitiveMotion::ZMinus, &input(0.7, 0.3)));
+    // Zero load along the axis is neither side: no evidence for a category on one side, either side.
+    assert!(!k.load_sign_agrees_input(c, PrimitiveMotion::XPlus, &input(0.5, 0.6)));
+    let mut k = k;
+    let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 5 };
+    let t = k.learn([0.3, 0.5, 0.6, 0.5, 0.5, 0.5], PrimitiveMotion::XMinus, provenance).unwrap();
+    assert!(t.new_category);
+    let minus = t.category.unwrap();
+    assert!(k.load_sign_agrees_input(minus, PrimitiveMotion::XMinus, &input(0.2, 0.6)));
+    assert!(!k.load_sign_agrees_input(minus, PrimitiveMotion::XMinus, &input(0.5, 0.6)));
+    assert!(!k.load_sign_agrees_input(minus, PrimitiveMotion::XMinus, &input(0.7, 0.6)));
     // No such category: nothing to disagree with.
     assert!(k.load_sign_agrees_input(k.categories() + 1, PrimitiveMotion::XPlus, &input(0.3, 0.6)));
 }

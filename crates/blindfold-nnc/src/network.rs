@@ -36,11 +36,23 @@ pub struct Trained {
     pub new_category: bool,
 }
 
+/// No motion: an ARTa category without a map-field link (in [`MotionNet`]'s per-category cache).
+const UNMAPPED: u8 = u8::MAX;
+
 /// Fuzzy ARTMAP from F/T patterns to primitive motions.
+///
+/// Beside the network it keeps the motion each ARTa category predicts (its map-field link
+/// decoded through ARTb), one byte per category, so that [`MotionNet::rank`] reads one byte per
+/// category instead of a link and an ARTb prototype. It is derived data: rebuilt whenever a
+/// network is read, brought up to date by [`MotionNet::train`], never stored.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "FuzzyArtmap", into = "FuzzyArtmap")]
 pub struct MotionNet {
     net: FuzzyArtmap,
+    /// The motion index of ARTb category `k` ([`UNMAPPED`] if its prototype decodes to none).
+    motion_of_b: Vec<u8>,
+    /// The motion index ARTa category `j` predicts ([`UNMAPPED`] without a link).
+    motion_of_a: Vec<u8>,
 }
 
 impl From<MotionNet> for FuzzyArtmap {
@@ -62,7 +74,7 @@ impl TryFrom<FuzzyArtmap> for MotionNet {
                 "the motion network maps {a}-D patterns to {b}-D codes, expected {DIM} and {DIM}"
             )));
         }
-        Ok(MotionNet { net })
+        Ok(MotionNet::with_cache(net))
     }
 }
 
@@ -78,7 +90,23 @@ impl MotionNet {
             overflow: OverflowPolicy::Skip,
         }
         .check()?;
-        Ok(MotionNet { net: FuzzyArtmap::new(params, DIM, DIM)? })
+        Ok(MotionNet::with_cache(FuzzyArtmap::new(params, DIM, DIM)?))
+    }
+
+    fn with_cache(net: FuzzyArtmap) -> Self {
+        let mut m = MotionNet { net, motion_of_b: Vec::new(), motion_of_a: Vec::new() };
+        m.rebuild_cache();
+        m
+    }
+
+    fn rebuild_cache(&mut self) {
+        let art_b = self.net.art_b();
+        self.motion_of_b = (0..art_b.len()).map(|k| encoding::decode(art_b.lower_corner(k)).index() as u8).collect();
+        self.motion_of_a = (0..self.net.art_a().len()).map(|j| self.link_motion(j)).collect();
+    }
+
+    fn link_motion(&self, j: usize) -> u8 {
+        self.net.map_field(j).and_then(|k| self.motion_of_b.get(k).copied()).unwrap_or(UNMAPPED)
     }
 
     /// The parameters the network was built with (read back from the network itself, so an EKB
@@ -102,6 +130,23 @@ impl MotionNet {
     /// Trains one (pattern, motion) pair on-line.
     pub fn train(&mut self, pattern: &[f64; DIM], motion: PrimitiveMotion) -> Result<Trained, ArtmapError> {
         let out = self.net.train_one(pattern, &encoding::encode(motion))?;
+        // The cache: a new or widened ARTb category can change what a prototype decodes to (then every
+        // link through it), otherwise only the trained ARTa category's link changed.
+        if let Some(k) = out.art_b_category() {
+            let art_b = self.net.art_b();
+            let decoded = encoding::decode(art_b.lower_corner(k)).index() as u8;
+            if self.motion_of_b.len() != art_b.len() || self.motion_of_b[k] != decoded {
+                self.rebuild_cache();
+            }
+        }
+        if let Some(j) = out.art_a_category() {
+            let m = self.link_motion(j);
+            match self.motion_of_a.get_mut(j) {
+                Some(slot) => *slot = m,
+                None => self.motion_of_a.push(m),
+            }
+        }
+        debug_assert_eq!(self.motion_of_a.len(), self.net.art_a().len());
         Ok(Trained { category: out.art_a_category(), new_category: out.art_a_new() })
     }
 
@@ -128,16 +173,6 @@ impl MotionNet {
         usable: impl Fn(usize, PrimitiveMotion) -> bool,
     ) -> [Option<(f64, usize)>; 12] {
         let art_a = self.net.art_a();
-        let art_b = self.net.art_b();
-        // The motion of each ARTb category, decoded once per call (ARTb holds one category per
-        // motion code, so this is a dozen entries).
-        let mut motion_of_b = [usize::MAX; 64];
-        let decode = |k: usize| encoding::decode(art_b.lower_corner(k)).index();
-        if art_b.len() <= motion_of_b.len() {
-            for (k, m) in motion_of_b.iter_mut().enumerate().take(art_b.len()) {
-                *m = decode(k);
-            }
-        }
         T_ALL.with_borrow_mut(|t_all| {
             let mut best: [Option<(f64, usize)>; 12] = [None; 12];
             if art_a.choices_into(pattern, t_all).is_err() {
@@ -147,15 +182,11 @@ impl MotionNet {
             // category that does not beat its motion's best, is one load and one compare.
             let mut best_t = [f64::NEG_INFINITY; 12];
             let mut best_j = [usize::MAX; 12];
-            for (j, (&t, &link)) in t_all.iter().zip(self.net.map_fields()).enumerate() {
-                let Some(k) = link else { continue };
-                let m = match motion_of_b.get(k) {
-                    Some(&m) if m != usize::MAX => m,
-                    _ => decode(k),
-                };
+            for (j, (&t, &m)) in t_all.iter().zip(&self.motion_of_a).enumerate() {
+                let m = usize::from(m);
                 // Ties go to the lowest category index, as in prediction. `usable` is asked only of
                 // a category that would improve its motion's best (a few per motion, not every one).
-                if t > best_t[m] && usable(j, PrimitiveMotion::ALL[m]) {
+                if m < 12 && t > best_t[m] && usable(j, PrimitiveMotion::ALL[m]) {
                     best_t[m] = t;
                     best_j[m] = j;
                 }
@@ -184,5 +215,43 @@ impl MotionNet {
     /// The underlying network.
     pub fn artmap(&self) -> &FuzzyArtmap {
         &self.net
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::SplitMix64;
+    use crate::config::NncConfig;
+
+    /// The per-category motion cache says what the map field and ARTb say, after any training, after a
+    /// read, and whatever the map-field vigilance (at 0 a mismatch clears a link).
+    #[test]
+    fn the_motion_cache_follows_the_network() {
+        for rho_map in ["0.0", "0.7"] {
+            let cfg = NncConfig::from_toml_str(&format!("[network]\nrho_map = {rho_map}\nrho_a_bar = 0.9\n")).unwrap();
+            let mut net = MotionNet::new(cfg.network()).unwrap();
+            let mut rng = SplitMix64::new(7);
+            let check = |net: &MotionNet| {
+                assert_eq!(net.motion_of_a.len(), net.categories());
+                for j in 0..net.categories() {
+                    let cached = net.motion_of_a[j];
+                    let want = net.motion_of(j).map_or(UNMAPPED, |m| m.index() as u8);
+                    assert_eq!(cached, want, "category {j} (rho_map {rho_map})");
+                }
+            };
+            let mut unmapped = 0;
+            for _ in 0..400 {
+                let p: [f64; DIM] = std::array::from_fn(|_| 0.3 + 0.4 * rng.next_f64());
+                let m = PrimitiveMotion::ALL[(rng.next_u64() % 12) as usize];
+                net.train(&p, m).unwrap();
+                check(&net);
+            }
+            unmapped += net.motion_of_a.iter().filter(|&&m| m == UNMAPPED).count();
+            assert_eq!(rho_map == "0.0", unmapped > 0, "rho_map {rho_map}: {unmapped} links cleared");
+            let read: MotionNet = serde_json::from_str(&serde_json::to_string(&net).unwrap()).unwrap();
+            check(&read);
+            assert_eq!(read.motion_of_a, net.motion_of_a);
+        }
     }
 }

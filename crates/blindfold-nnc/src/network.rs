@@ -224,6 +224,40 @@ mod tests {
     use crate::campaign::SplitMix64;
     use crate::config::NncConfig;
 
+    /// The ranking is the argmax over the usable categories of each motion, ties to the lower index: checked
+    /// against that definition, asked of every category, for predicates that reject none, some, most and all.
+    #[test]
+    fn the_ranking_is_the_best_usable_category_of_each_motion() {
+        let cfg = NncConfig::from_toml_str("[network]\nrho_a_bar = 0.95\n").unwrap();
+        let mut net = MotionNet::new(cfg.network()).unwrap();
+        let mut rng = SplitMix64::new(11);
+        for _ in 0..600 {
+            // Coarse values: many categories share a choice value, so the ties are exercised.
+            let p: [f64; DIM] = std::array::from_fn(|_| 0.25 + 0.125 * (rng.next_u64() % 5) as f64);
+            net.train(&p, PrimitiveMotion::ALL[(rng.next_u64() % 12) as usize]).unwrap();
+        }
+        assert!(net.categories() > 100, "{} categories", net.categories());
+        let hash = |j: usize| (j as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56;
+        for keep in [256u64, 200, 64, 8, 0] {
+            let usable = |j: usize, _: PrimitiveMotion| hash(j) < keep;
+            for _ in 0..50 {
+                let p: [f64; DIM] = std::array::from_fn(|_| 0.25 + 0.125 * (rng.next_u64() % 5) as f64);
+                let got = net.rank(&p, usable);
+                let mut t_all = Vec::new();
+                net.artmap().art_a().choices_into(&p, &mut t_all).unwrap();
+                let mut want: [Option<(f64, usize)>; 12] = [None; 12];
+                for (j, &t) in t_all.iter().enumerate() {
+                    let Some(m) = net.motion_of(j) else { continue };
+                    let b = &mut want[m.index()];
+                    if usable(j, m) && b.is_none_or(|(bt, _)| t > bt) {
+                        *b = Some((t, j));
+                    }
+                }
+                assert_eq!(got, want, "keep {keep}");
+            }
+        }
+    }
+
     /// The per-category motion cache says what the map field and ARTb say, after any training, after a
     /// read, and whatever the map-field vigilance (at 0 a mismatch clears a link).
     #[test]

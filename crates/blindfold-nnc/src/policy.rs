@@ -364,8 +364,16 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         let ranking = kb.rank(&obs.pattern, |j, m| {
             near(j) && signed(j, m) && (!p.prune_misleading || !kb.is_pruned(j, p.prune_min_failures))
         });
-        let mut order: Vec<(f64, usize, PrimitiveMotion)> =
-            PrimitiveMotion::ALL.iter().filter_map(|&m| ranking[m.index()].map(|(t, j)| (t, j, m))).collect();
+        // The ranked motions on the stack (at most twelve): a decision allocates nothing.
+        let mut ranked = [(0.0, 0usize, PrimitiveMotion::ZPlus); 12];
+        let mut len = 0;
+        for &m in &PrimitiveMotion::ALL {
+            if let Some((t, j)) = ranking[m.index()] {
+                ranked[len] = (t, j, m);
+                len += 1;
+            }
+        }
+        let order = &mut ranked[..len];
         if order.is_empty() {
             // Every category pruned or unmapped: the plain prediction (PKB categories are never
             // pruned, so this is a network without any, which predict reports as an error).
@@ -373,7 +381,8 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
             return Ok(Action::first_choice(r));
         }
         // Highest choice first; ties to the lower category, as prediction does.
-        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        // (No two entries share a category, so the order is total and an unstable sort gives it.)
+        order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         let steps = *self.cfg.steps();
         let in_contact = obs.force_n >= self.cfg.selection().free_space_threshold_n;
         let mut fallback = None;

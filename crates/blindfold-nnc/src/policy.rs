@@ -314,8 +314,11 @@ impl<K: BorrowMut<Knowledge>> ExploringNnc<K> {
         self.knowledge
     }
 
-    /// The step fraction `motion` would be made at now.
-    fn fraction(&self, motion: PrimitiveMotion) -> f64 {
+    /// The step fraction `motion` would be made at now by the bisection of reversed steps
+    /// (`policy.refine_steps`): half the last step along its axis when that step went the other
+    /// way (down to `policy.min_step_fraction`), the last step's fraction when it went the same
+    /// way, a whole step along Z, after `refine_reset_z_steps` Z- steps, or with refinement off.
+    pub fn step_fraction(&self, motion: PrimitiveMotion) -> f64 {
         let p = self.cfg.policy();
         let axis = motion.axis();
         match self.last[axis.index()] {
@@ -393,7 +396,7 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
                 continue;
             }
             // The smaller of the bisection's step and the one the category was learned with.
-            let bisection = self.fraction(motion);
+            let bisection = self.step_fraction(motion);
             let recalled = if p.recall_step_fraction { kb.step_fraction(category) } else { 1.0 };
             let step_fraction = bisection.min(recalled);
             let refined = bisection < recalled;

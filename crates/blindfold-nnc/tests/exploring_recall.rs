@@ -1,0 +1,183 @@
+//! What the default (exploring) policy recalls of a learned category, decision by decision: only in contact,
+//! only near the depth that earned it, only on the side of zero load it was earned on, never once it misled
+//! often enough; and how it sizes a step, and what it offers for learning.
+
+use blindfold_core::record::Provenance;
+use blindfold_core::{Geometry, PrimitiveMotion, Wrench};
+use blindfold_nnc::config::RawConfig;
+use blindfold_nnc::policy::{Action, Observation, Policy, StepContext, Transition};
+use blindfold_nnc::selection::Verdict;
+use blindfold_nnc::{ExploringNnc, InsertionMeta, Knowledge, NncConfig, PaperNnc, Pkb};
+
+fn meta() -> InsertionMeta {
+    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
+}
+
+fn default_with(edit: impl FnOnce(&mut RawConfig)) -> NncConfig {
+    let mut raw = NncConfig::default().to_raw();
+    edit(&mut raw);
+    NncConfig::from_raw(raw).unwrap()
+}
+
+/// A contact pattern with no load along Y (so the sign check of a Y motion agrees with any reading).
+const PATTERN: [f64; 6] = [0.64, 0.5, 0.62, 0.47, 0.55, 0.5];
+/// The learned motion: not what the PKB answers for `PATTERN` (checked).
+const LEARNED: PrimitiveMotion = PrimitiveMotion::YMinus;
+
+/// The PKB plus one learned pair (`pattern`, `motion`) earned at net descent `depth`.
+fn knowledge(cfg: &NncConfig, pattern: [f64; 6], motion: PrimitiveMotion, depth: i64) -> (Knowledge, usize) {
+    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 3 };
+    let t = k.learn_sized(pattern, motion, 1.0, Some(depth), provenance).unwrap();
+    assert!(t.new_category);
+    (k, t.category.unwrap())
+}
+
+fn observation(pattern: [f64; 6], force_n: f64) -> Observation {
+    Observation { wrench: Wrench::ZERO, force_n, pattern }
+}
+
+/// The policy's first decision on `obs` at net descent `net_descent`.
+fn decide(cfg: &NncConfig, kb: &mut Knowledge, obs: &Observation, net_descent: i64) -> Action {
+    let mut p = ExploringNnc::new(*cfg, kb);
+    p.begin(&meta());
+    p.decide(obs, &StepContext { step: 0, commanded: [0.0; 6], net_descent }).unwrap()
+}
+
+/// In contact (well above the free-space threshold).
+const CONTACT_N: f64 = 20.0;
+
+#[test]
+fn the_pkb_answers_the_pattern_otherwise() {
+    let cfg = NncConfig::default();
+    let mut pkb_only = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let a = decide(&cfg, &mut pkb_only, &observation(PATTERN, CONTACT_N), 10);
+    assert_ne!(a.motion, LEARNED, "the test's premise: the learned motion is new knowledge");
+    let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 10);
+    let a = decide(&cfg, &mut kb, &observation(PATTERN, CONTACT_N), 10);
+    assert_eq!((a.motion, a.category, a.rank), (LEARNED, Some(c), 0));
+}
+
+#[test]
+fn a_learned_category_is_recalled_only_within_its_depth_window() {
+    let cfg = NncConfig::default();
+    let w = cfg.policy().recall_depth_window as i64;
+    assert!(w > 0);
+    let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 10);
+    for (depth, recalled) in [(10, true), (10 + w, true), (10 - w, true), (11 + w, false), (9 - w, false), (-10, false)]
+    {
+        let a = decide(&cfg, &mut kb, &observation(PATTERN, CONTACT_N), depth);
+        assert_eq!(a.category == Some(c), recalled, "net descent {depth}: {a:?}");
+    }
+    // A window of 0 recalls it at any depth.
+    let anywhere = default_with(|r| r.policy.recall_depth_window = Some(0));
+    let (mut kb, c) = knowledge(&anywhere, PATTERN, LEARNED, 10);
+    assert_eq!(decide(&anywhere, &mut kb, &observation(PATTERN, CONTACT_N), 200).category, Some(c));
+}
+
+#[test]
+fn a_learned_category_is_never_recalled_in_free_space() {
+    let cfg = NncConfig::default();
+    let threshold = cfg.selection().free_space_threshold_n;
+    let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 10);
+    // The same pattern, the force below the free-space threshold: the PKB's answer. At the threshold: contact.
+    let free = decide(&cfg, &mut kb, &observation(PATTERN, threshold * 0.99), 10);
+    assert_ne!(free.category, Some(c), "{free:?}");
+    assert!(free.category.is_some_and(|j| kb.is_pkb_category(j)), "{free:?}");
+    assert_eq!(decide(&cfg, &mut kb, &observation(PATTERN, threshold), 10).category, Some(c));
+}
+
+#[test]
+fn a_learned_category_is_recalled_only_on_the_side_of_zero_load_it_was_earned_on() {
+    // X- learned against a push of +fx; read back with the push on the other side.
+    let learned_at = [0.515, 0.5, 0.62, 0.5, 0.5, 0.5];
+    let mirrored = [0.495, 0.5, 0.62, 0.5, 0.5, 0.5];
+    for check in [true, false] {
+        let cfg = default_with(|r| r.policy.recall_sign_check = Some(check));
+        let (mut kb, c) = knowledge(&cfg, learned_at, PrimitiveMotion::XMinus, 10);
+        assert_eq!(decide(&cfg, &mut kb, &observation(learned_at, CONTACT_N), 10).category, Some(c));
+        let a = decide(&cfg, &mut kb, &observation(mirrored, CONTACT_N), 10);
+        assert_eq!(a.category == Some(c), !check, "recall_sign_check = {check}: {a:?}");
+    }
+}
+
+#[test]
+fn a_learned_category_that_misled_often_enough_is_no_longer_recalled() {
+    for prune in [true, false] {
+        let cfg = default_with(|r| r.policy.prune_misleading = Some(prune));
+        let min = cfg.policy().prune_min_failures;
+        let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 10);
+        for _ in 0..min {
+            kb.record_recall(c, false);
+        }
+        assert!(kb.is_pruned(c, min));
+        let a = decide(&cfg, &mut kb, &observation(PATTERN, CONTACT_N), 10);
+        assert_eq!(a.category == Some(c), !prune, "prune_misleading = {prune}: {a:?}");
+    }
+}
+
+/// The step fractions the policy decides for `motions` made one after another from the approach pose (each
+/// learned from as made, no load change).
+fn fractions(cfg: &NncConfig, motions: &[PrimitiveMotion]) -> Vec<f64> {
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut p = ExploringNnc::new(*cfg, &mut kb);
+    p.begin(&meta());
+    let obs = observation(PATTERN, CONTACT_N);
+    let mut ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    let mut out = Vec::new();
+    for (i, &m) in motions.iter().enumerate() {
+        // The motion made is the script's, at the fraction the policy would make it.
+        let f = p.step_fraction(m);
+        let action = Action { motion: m, step_fraction: f, category: None, rank: 1, refined: f < 1.0, free: None };
+        p.learn(&Transition { before: &obs, action: &action, after: &obs, context: &ctx }).unwrap();
+        for (c, d) in ctx.commanded.iter_mut().zip(action.increment(cfg.steps()).components()) {
+            *c += d;
+        }
+        ctx.step = i + 1;
+        out.push(f);
+    }
+    out
+}
+
+#[test]
+fn a_reversed_lateral_step_is_halved_a_repeated_one_is_not_and_z_never_is() {
+    use PrimitiveMotion::{XMinus, XPlus, ZMinus, ZPlus};
+    let cfg = NncConfig::default();
+    assert!(cfg.policy().refine_steps);
+    assert_eq!(fractions(&cfg, &[XPlus, XMinus, XPlus, XPlus]), [1.0, 0.5, 0.25, 0.25]);
+    assert_eq!(fractions(&cfg, &[XPlus, XPlus, XPlus]), [1.0, 1.0, 1.0]);
+    assert_eq!(fractions(&cfg, &[ZMinus, ZPlus, ZMinus]), [1.0, 1.0, 1.0]);
+    let whole = default_with(|r| r.policy.refine_steps = Some(false));
+    assert_eq!(fractions(&whole, &[XPlus, XMinus, XPlus]), [1.0, 1.0, 1.0]);
+}
+
+#[test]
+fn under_learn_corrections_a_first_choice_is_not_offered_but_a_ranked_alternative_is() {
+    let cfg = NncConfig::default();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut p = ExploringNnc::new(cfg, &mut kb);
+    p.begin(&meta());
+    let before = observation(PATTERN, CONTACT_N);
+    let after = observation([0.5; 6], CONTACT_N * 0.05);
+    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 4 };
+    let first = Action { motion: LEARNED, step_fraction: 1.0, category: Some(0), rank: 0, refined: false, free: None };
+    let l = p.learn(&Transition { before: &before, action: &first, after: &after, context: &ctx }).unwrap();
+    assert_eq!((l.verdict, l.pair.is_some()), (Verdict::NotACorrection, false));
+    let other = Action { rank: 2, ..first };
+    let l = p.learn(&Transition { before: &before, action: &other, after: &after, context: &ctx }).unwrap();
+    assert_eq!(l.verdict, Verdict::Learn);
+    let pair = l.pair.expect("learned");
+    assert_eq!((pair.motion, pair.depth_steps), (LEARNED, Some(4)));
+    // Whatever else the verdict is stays what it is (here: free space before the motion).
+    let free = observation(PATTERN, cfg.selection().free_space_threshold_n * 0.5);
+    let l = p.learn(&Transition { before: &free, action: &first, after: &after, context: &ctx }).unwrap();
+    assert_eq!(l.verdict, Verdict::FreeSpace);
+}
+
+#[test]
+fn the_policies_name_themselves_in_records() {
+    let cfg = NncConfig::default();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    assert_eq!(ExploringNnc::new(cfg, &mut kb).name(), "exploring");
+    assert_eq!(PaperNnc::new(NncConfig::paper(), &mut kb).name(), "paper");
+}

@@ -181,3 +181,178 @@ fn the_policies_name_themselves_in_records() {
     assert_eq!(ExploringNnc::new(cfg, &mut kb).name(), "exploring");
     assert_eq!(PaperNnc::new(NncConfig::paper(), &mut kb).name(), "paper");
 }
+
+/// A policy that has been told of the motions `made` from the approach pose, each `times` times (a learn call
+/// with no change of load, so nothing is learned).
+fn visited<'k>(
+    cfg: &NncConfig,
+    kb: &'k mut Knowledge,
+    made: &[(PrimitiveMotion, usize)],
+) -> ExploringNnc<&'k mut Knowledge> {
+    let mut p = ExploringNnc::new(*cfg, kb);
+    p.begin(&meta());
+    let obs = observation(PATTERN, CONTACT_N);
+    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    for &(m, times) in made {
+        for _ in 0..times {
+            let a = Action { motion: m, step_fraction: 1.0, category: None, rank: 0, refined: false, free: None };
+            p.learn(&Transition { before: &obs, action: &a, after: &obs, context: &ctx }).unwrap();
+        }
+    }
+    p
+}
+
+#[test]
+fn a_visited_pose_sends_the_policy_to_the_next_ranked_motion_and_all_visited_to_the_least_visited() {
+    use PrimitiveMotion as M;
+    let cfg = default_with(|r| r.policy.refine_steps = Some(false));
+    let obs = observation(PATTERN, CONTACT_N);
+    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let first = visited(&cfg, &mut kb, &[]).decide(&obs, &ctx).unwrap();
+    assert_eq!(first.rank, 0);
+    // Its pose visited: the next-ranked motion that leads somewhere new (never Z- in contact).
+    let second = visited(&cfg, &mut kb, &[(first.motion, 1)]).decide(&obs, &ctx).unwrap();
+    assert!(second.rank > 0 && second.motion != first.motion && second.motion != M::ZMinus, "{second:?}");
+    // Every neighbour visited: the least visited, the first in rank order among equals.
+    let all: Vec<(M, usize)> = M::ALL.iter().map(|&m| (m, if m == first.motion { 1 } else { 2 })).collect();
+    let least = visited(&cfg, &mut kb, &all).decide(&obs, &ctx).unwrap();
+    assert_eq!((least.motion, least.rank), (first.motion, 0));
+    let all: Vec<(M, usize)> = M::ALL.iter().map(|&m| (m, if m == first.motion { 3 } else { 2 })).collect();
+    let next = visited(&cfg, &mut kb, &all).decide(&obs, &ctx).unwrap();
+    assert_eq!((next.motion, next.rank), (second.motion, second.rank), "the first of the least visited");
+}
+
+#[test]
+fn in_contact_the_policy_never_explores_into_the_load_with_z_minus() {
+    // Over many contact readings, with each first choice's pose visited: no alternative is Z-.
+    let cfg = default_with(|r| r.policy.refine_steps = Some(false));
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    let mut state = 0x1234_5678_u64;
+    let mut next = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut alternatives, mut z_minus_free) = (0, 0);
+    for i in 0..300 {
+        let pattern: [f64; 6] = std::array::from_fn(|_| 0.35 + 0.3 * next());
+        let contact = i % 2 == 0;
+        let force = if contact { CONTACT_N } else { cfg.selection().free_space_threshold_n * 0.5 };
+        let obs = observation(pattern, force);
+        let first = visited(&cfg, &mut kb, &[]).decide(&obs, &ctx).unwrap();
+        let a = visited(&cfg, &mut kb, &[(first.motion, 1)]).decide(&obs, &ctx).unwrap();
+        if a.rank > 0 {
+            alternatives += 1;
+            assert!(!(contact && a.motion == PrimitiveMotion::ZMinus), "{pattern:?}: {a:?}");
+            z_minus_free += usize::from(!contact && a.motion == PrimitiveMotion::ZMinus);
+        }
+    }
+    assert!(alternatives > 100, "{alternatives}");
+    assert!(z_minus_free > 0, "in free space Z- is an alternative like any other");
+}
+
+#[test]
+fn a_step_is_marked_refined_only_when_the_bisection_made_it_smaller_than_recalled() {
+    use PrimitiveMotion::{XMinus, XPlus};
+    let cfg = NncConfig::default();
+    // X+ then X-: the next X motion is bisected; with a category that recalls a quarter step, that size wins.
+    for recalled in [1.0, 0.5, 0.25] {
+        let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+        let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 3 };
+        let c = kb.learn_sized(PATTERN, XPlus, recalled, Some(0), provenance).unwrap().category.unwrap();
+        let mut p = ExploringNnc::new(cfg, &mut kb);
+        p.begin(&meta());
+        let obs = observation(PATTERN, CONTACT_N);
+        let mut ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+        for m in [XPlus, XMinus] {
+            let f = p.step_fraction(m);
+            let a = Action { motion: m, step_fraction: f, category: None, rank: 1, refined: false, free: None };
+            p.learn(&Transition { before: &obs, action: &a, after: &obs, context: &ctx }).unwrap();
+            for (c, d) in ctx.commanded.iter_mut().zip(a.increment(cfg.steps()).components()) {
+                *c += d;
+            }
+        }
+        assert_eq!(p.step_fraction(XPlus), 0.25);
+        let a = p.decide(&obs, &ctx).unwrap();
+        assert_eq!(a.category, Some(c), "{a:?}");
+        assert_eq!((a.step_fraction, a.refined), (0.25, recalled > 0.25), "recalled {recalled}");
+    }
+}
+
+#[test]
+fn three_z_minus_steps_or_a_recovery_restart_the_bisection() {
+    use PrimitiveMotion::{XMinus, XPlus, ZMinus};
+    let cfg = NncConfig::default();
+    assert_eq!(cfg.policy().refine_reset_z_steps, 3);
+    assert_eq!(fractions(&cfg, &[XPlus, XMinus, ZMinus, ZMinus, XPlus]), [1.0, 0.5, 1.0, 1.0, 0.25]);
+    assert_eq!(fractions(&cfg, &[XPlus, XMinus, ZMinus, ZMinus, ZMinus, XPlus]), [1.0, 0.5, 1.0, 1.0, 1.0, 1.0]);
+    // Z- steps must be consecutive.
+    assert_eq!(
+        fractions(&cfg, &[XPlus, XMinus, ZMinus, ZMinus, XMinus, ZMinus, XPlus]),
+        [1.0, 0.5, 1.0, 1.0, 0.5, 1.0, 0.25]
+    );
+    // A recovery (lift and retry) restarts at whole steps.
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut p = visited(&cfg, &mut kb, &[(XPlus, 1), (XMinus, 1)]);
+    assert_eq!(p.step_fraction(XPlus), 0.5);
+    p.recovered();
+    assert_eq!(p.step_fraction(XPlus), 1.0);
+}
+
+#[test]
+fn a_recall_counts_as_helped_or_misled_only_in_contact_and_only_for_alignment_motions() {
+    let cfg = NncConfig::default();
+    let threshold = cfg.selection().free_space_threshold_n;
+    let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 0);
+    {
+        let mut p = ExploringNnc::new(cfg, &mut kb);
+        p.begin(&meta());
+        let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+        let at = |f: f64| observation(PATTERN, f);
+        let a = |m: PrimitiveMotion| Action {
+            motion: m,
+            step_fraction: 1.0,
+            category: Some(c),
+            rank: 0,
+            refined: false,
+            free: None,
+        };
+        let mut learn = |before: f64, after: f64, m: PrimitiveMotion| {
+            p.learn(&Transition { before: &at(before), action: &a(m), after: &at(after), context: &ctx }).unwrap();
+        };
+        learn(CONTACT_N, CONTACT_N * 0.9, LEARNED); // helped
+        learn(CONTACT_N, CONTACT_N, LEARNED); // misled: F did not fall
+        learn(CONTACT_N, CONTACT_N * 1.1, LEARNED); // misled
+        learn(threshold, threshold * 0.9, LEARNED); // at the threshold: contact, helped
+        learn(threshold * 0.9, threshold * 0.5, LEARNED); // free space: not counted
+        learn(CONTACT_N, CONTACT_N * 0.5, PrimitiveMotion::ZMinus); // not an alignment motion: not counted
+    }
+    let s = kb.recall_stats(c);
+    assert_eq!((s.helped, s.misled), (2, 2));
+}
+
+#[test]
+fn a_refined_first_choice_is_a_correction_too() {
+    let cfg = NncConfig::default();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut p = ExploringNnc::new(cfg, &mut kb);
+    p.begin(&meta());
+    let (before, after) = (observation(PATTERN, CONTACT_N), observation([0.5; 6], CONTACT_N * 0.05));
+    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    let refined = Action { motion: LEARNED, step_fraction: 0.5, category: Some(0), rank: 0, refined: true, free: None };
+    let l = p.learn(&Transition { before: &before, action: &refined, after: &after, context: &ctx }).unwrap();
+    assert_eq!(l.verdict, Verdict::Learn);
+    assert_eq!(l.pair.unwrap().step_fraction, 0.5);
+}
+
+#[test]
+fn a_reading_exactly_at_the_free_space_threshold_is_contact() {
+    let cfg = NncConfig::default();
+    let sel = cfg.selection();
+    let t = sel.free_space_threshold_n;
+    let v = blindfold_nnc::selection::classify(sel, t, t * 0.05, LEARNED, true);
+    assert_eq!(v, Verdict::Learn);
+    let v = blindfold_nnc::selection::classify(sel, t * 0.999, t * 0.05, LEARNED, true);
+    assert_eq!(v, Verdict::FreeSpace);
+}

@@ -356,3 +356,13 @@ fn a_reading_exactly_at_the_free_space_threshold_is_contact() {
     let v = blindfold_nnc::selection::classify(sel, t * 0.999, t * 0.05, LEARNED, true);
     assert_eq!(v, Verdict::FreeSpace);
 }
+
+#[test]
+fn in_contact_z_minus_is_still_made_when_it_is_the_networks_own_first_choice() {
+    let cfg = NncConfig::default();
+    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let z_minus = Pkb::shipped().unwrap().entries.iter().find(|e| e.motion == PrimitiveMotion::ZMinus).unwrap().pattern;
+    let obs = observation(z_minus, CONTACT_N);
+    let a = decide(&cfg, &mut kb, &obs, 0);
+    assert_eq!((a.motion, a.rank), (PrimitiveMotion::ZMinus, 0), "{a:?}");
+}

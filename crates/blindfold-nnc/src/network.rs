@@ -100,9 +100,13 @@ impl MotionNet {
     }
 
     fn rebuild_cache(&mut self) {
-        let art_b = self.net.art_b();
-        self.motion_of_b = (0..art_b.len()).map(|k| encoding::decode(art_b.lower_corner(k)).index() as u8).collect();
+        self.motion_of_b = (0..self.net.art_b().len()).map(|k| self.decode_b(k)).collect();
         self.motion_of_a = (0..self.net.art_a().len()).map(|j| self.link_motion(j)).collect();
+    }
+
+    /// The motion index ARTb category `k`'s prototype decodes to.
+    fn decode_b(&self, k: usize) -> u8 {
+        encoding::decode(self.net.art_b().lower_corner(k)).index() as u8
     }
 
     fn link_motion(&self, j: usize) -> u8 {
@@ -133,9 +137,7 @@ impl MotionNet {
         // The cache: a new or widened ARTb category can change what a prototype decodes to (then every
         // link through it), otherwise only the trained ARTa category's link changed.
         if let Some(k) = out.art_b_category() {
-            let art_b = self.net.art_b();
-            let decoded = encoding::decode(art_b.lower_corner(k)).index() as u8;
-            if self.motion_of_b.len() != art_b.len() || self.motion_of_b[k] != decoded {
+            if self.motion_of_b.get(k) != Some(&self.decode_b(k)) || self.motion_of_b.len() != self.net.art_b().len() {
                 self.rebuild_cache();
             }
         }

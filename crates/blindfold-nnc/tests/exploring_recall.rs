@@ -7,16 +7,13 @@ use blindfold_core::{Geometry, PrimitiveMotion, Wrench};
 use blindfold_nnc::config::RawConfig;
 use blindfold_nnc::policy::{Action, Observation, Policy, StepContext, Transition};
 use blindfold_nnc::selection::Verdict;
-use blindfold_nnc::{ExploringNnc, InsertionMeta, Knowledge, NncConfig, PaperNnc, Pkb};
+use blindfold_nnc::{ExploringNnc, Knowledge, NncConfig, PaperNnc, Pkb};
 
-fn meta() -> InsertionMeta {
-    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
-}
+mod common;
+use common::{edited, meta, pkb_knowledge};
 
 fn default_with(edit: impl FnOnce(&mut RawConfig)) -> NncConfig {
-    let mut raw = NncConfig::default().to_raw();
-    edit(&mut raw);
-    NncConfig::from_raw(raw).unwrap()
+    edited(NncConfig::default(), edit)
 }
 
 /// A contact pattern with no load along Y (so the sign check of a Y motion agrees with any reading).
@@ -26,7 +23,7 @@ const LEARNED: PrimitiveMotion = PrimitiveMotion::YMinus;
 
 /// The PKB plus one learned pair (`pattern`, `motion`) earned at net descent `depth`.
 fn knowledge(cfg: &NncConfig, pattern: [f64; 6], motion: PrimitiveMotion, depth: i64) -> (Knowledge, usize) {
-    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut k = pkb_knowledge(cfg);
     let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 3 };
     let t = k.learn_sized(pattern, motion, 1.0, Some(depth), provenance).unwrap();
     assert!(t.new_category);
@@ -50,7 +47,7 @@ const CONTACT_N: f64 = 20.0;
 #[test]
 fn the_pkb_answers_the_pattern_otherwise() {
     let cfg = NncConfig::default();
-    let mut pkb_only = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut pkb_only = pkb_knowledge(&cfg);
     let a = decide(&cfg, &mut pkb_only, &observation(PATTERN, CONTACT_N), 10);
     assert_ne!(a.motion, LEARNED, "the test's premise: the learned motion is new knowledge");
     let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 10);
@@ -119,7 +116,7 @@ fn a_learned_category_that_misled_often_enough_is_no_longer_recalled() {
 /// The step fractions the policy decides for `motions` made one after another from the approach pose (each
 /// learned from as made, no load change).
 fn fractions(cfg: &NncConfig, motions: &[PrimitiveMotion]) -> Vec<f64> {
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(cfg);
     let mut p = ExploringNnc::new(*cfg, &mut kb);
     p.begin(&meta());
     let obs = observation(PATTERN, CONTACT_N);
@@ -154,7 +151,7 @@ fn a_reversed_lateral_step_is_halved_a_repeated_one_is_not_and_z_never_is() {
 #[test]
 fn under_learn_corrections_a_first_choice_is_not_offered_but_a_ranked_alternative_is() {
     let cfg = NncConfig::default();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut p = ExploringNnc::new(cfg, &mut kb);
     p.begin(&meta());
     let before = observation(PATTERN, CONTACT_N);
@@ -177,7 +174,7 @@ fn under_learn_corrections_a_first_choice_is_not_offered_but_a_ranked_alternativ
 #[test]
 fn the_policies_name_themselves_in_records() {
     let cfg = NncConfig::default();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     assert_eq!(ExploringNnc::new(cfg, &mut kb).name(), "exploring");
     assert_eq!(PaperNnc::new(NncConfig::paper(), &mut kb).name(), "paper");
 }
@@ -208,7 +205,7 @@ fn a_visited_pose_sends_the_policy_to_the_next_ranked_motion_and_all_visited_to_
     let cfg = default_with(|r| r.policy.refine_steps = Some(false));
     let obs = observation(PATTERN, CONTACT_N);
     let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let first = visited(&cfg, &mut kb, &[]).decide(&obs, &ctx).unwrap();
     assert_eq!(first.rank, 0);
     // Its pose visited: the next-ranked motion that leads somewhere new (never Z- in contact).
@@ -227,7 +224,7 @@ fn a_visited_pose_sends_the_policy_to_the_next_ranked_motion_and_all_visited_to_
 fn in_contact_the_policy_never_explores_into_the_load_with_z_minus() {
     // Over many contact readings, with each first choice's pose visited: no alternative is Z-.
     let cfg = default_with(|r| r.policy.refine_steps = Some(false));
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
     let mut state = 0x1234_5678_u64;
     let mut next = || {
@@ -258,7 +255,7 @@ fn a_step_is_marked_refined_only_when_the_bisection_made_it_smaller_than_recalle
     let cfg = NncConfig::default();
     // X+ then X-: the next X motion is bisected; with a category that recalls a quarter step, that size wins.
     for recalled in [1.0, 0.5, 0.25] {
-        let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+        let mut kb = pkb_knowledge(&cfg);
         let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 3 };
         let c = kb.learn_sized(PATTERN, XPlus, recalled, Some(0), provenance).unwrap().category.unwrap();
         let mut p = ExploringNnc::new(cfg, &mut kb);
@@ -293,7 +290,7 @@ fn three_z_minus_steps_or_a_recovery_restart_the_bisection() {
         [1.0, 0.5, 1.0, 1.0, 0.5, 1.0, 0.25]
     );
     // A recovery (lift and retry) restarts at whole steps.
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut p = visited(&cfg, &mut kb, &[(XPlus, 1), (XMinus, 1)]);
     assert_eq!(p.step_fraction(XPlus), 0.5);
     p.recovered();
@@ -335,7 +332,7 @@ fn a_recall_counts_as_helped_or_misled_only_in_contact_and_only_for_alignment_mo
 #[test]
 fn a_refined_first_choice_is_a_correction_too() {
     let cfg = NncConfig::default();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut p = ExploringNnc::new(cfg, &mut kb);
     p.begin(&meta());
     let (before, after) = (observation(PATTERN, CONTACT_N), observation([0.5; 6], CONTACT_N * 0.05));
@@ -360,7 +357,7 @@ fn a_reading_exactly_at_the_free_space_threshold_is_contact() {
 #[test]
 fn in_contact_z_minus_is_still_made_when_it_is_the_networks_own_first_choice() {
     let cfg = NncConfig::default();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let z_minus = Pkb::shipped().unwrap().entries.iter().find(|e| e.motion == PrimitiveMotion::ZMinus).unwrap().pattern;
     let obs = observation(z_minus, CONTACT_N);
     let a = decide(&cfg, &mut kb, &obs, 0);

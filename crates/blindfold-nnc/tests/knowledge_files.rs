@@ -6,6 +6,9 @@ use blindfold_core::{Geometry, PrimitiveMotion};
 use blindfold_nnc::knowledge::KnowledgeError;
 use blindfold_nnc::{Knowledge, NncConfig, Pkb};
 
+mod common;
+use common::pkb_knowledge;
+
 fn sensor(force_n: f64, torque_nm: f64) -> NncConfig {
     NncConfig::from_toml_str(&format!("[sensor]\nforce_range_n = {force_n:e}\ntorque_range_nm = {torque_nm:e}\n"))
         .unwrap()
@@ -41,7 +44,7 @@ fn a_pkb_scaled_for_another_sensor_is_refused_naming_both_ranges() {
 #[test]
 fn a_learned_pair_keeps_its_step_fraction_and_depth_with_its_category_through_retraining() {
     let cfg = NncConfig::default();
-    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut k = pkb_knowledge(&cfg);
     let provenance = Provenance::Learned { insertion: 3, geometry: Geometry::Square, step: 9 };
     let p = [0.62, 0.41, 0.55, 0.5, 0.47, 0.5];
     let t = k.learn_sized(p, PrimitiveMotion::YMinus, 0.25, Some(7), provenance).unwrap();
@@ -57,7 +60,7 @@ fn a_learned_pair_keeps_its_step_fraction_and_depth_with_its_category_through_re
 #[test]
 fn knowledge_written_before_the_pkb_count_was_recorded_counts_twelve_pkb_categories() {
     let cfg = NncConfig::default();
-    let k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let k = pkb_knowledge(&cfg);
     let mut v = serde_json::to_value(&k).unwrap();
     assert!(v.as_object_mut().unwrap().remove("pkb_categories").is_some());
     let old: Knowledge = serde_json::from_value(v).unwrap();
@@ -67,7 +70,7 @@ fn knowledge_written_before_the_pkb_count_was_recorded_counts_twelve_pkb_categor
 /// Knowledge with one learned category of its own (X+ relieving a push of +fx); returns it and the category.
 fn with_learned() -> (Knowledge, usize) {
     let cfg = NncConfig::default();
-    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut k = pkb_knowledge(&cfg);
     let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 4 };
     let t = k.learn([0.7, 0.5, 0.6, 0.5, 0.5, 0.5], PrimitiveMotion::XPlus, provenance).unwrap();
     assert!(t.new_category);
@@ -154,7 +157,7 @@ fn knowledge_reports_its_pairs_categories_and_input_encoding() {
 #[test]
 fn a_box_that_touches_zero_load_on_the_motions_axis_agrees_with_every_reading() {
     let cfg = NncConfig::default();
-    let mut k = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut k = pkb_knowledge(&cfg);
     let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 4 };
     // fx exactly 0.5 (no load along X) when X- was learned, and the same for fy with Y+.
     for (pattern, motion, axis) in [

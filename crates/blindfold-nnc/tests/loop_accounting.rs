@@ -6,22 +6,20 @@ use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
 use blindfold_core::record::{Outcome, Zone};
 use blindfold_core::{CellError, FaultKind, ForceSensor, Geometry, PoseIncrement, Robot, SplitCell, Wrench};
 use blindfold_nnc::config::RawConfig;
-use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb};
+use blindfold_nnc::{Controller, InsertionMeta, NncConfig};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::{edited, pkb_knowledge};
+
+/// Learning off: these tests are about the loop's bookkeeping, not about what is learned.
 fn meta() -> InsertionMeta {
-    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: false, seed: 1 }
+    InsertionMeta { learning: false, ..common::meta() }
 }
 
 /// The paper's controller with `edit` made to its file form.
 fn paper_with(edit: impl FnOnce(&mut RawConfig)) -> NncConfig {
-    let mut raw = NncConfig::paper().to_raw();
-    edit(&mut raw);
-    NncConfig::from_raw(raw).unwrap()
-}
-
-fn knowledge(cfg: &NncConfig) -> Knowledge {
-    Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap()
+    edited(NncConfig::paper(), edit)
 }
 
 /// A sensor whose `n`-th reading (0-based) is `f(n)`.
@@ -67,7 +65,7 @@ fn the_tare_is_subtracted_from_every_reading() {
     let sensor = ScriptedSensor::new(vec![offset, offset, offset + load]);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
     let c = Controller::new(cfg);
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     let first = &run.trace[0];
     // Zero load before the first motion, the load alone after it (the tool length shifts moments
     // only, and there are no forces in x and y here).
@@ -94,7 +92,7 @@ fn a_saturated_reading_is_charged_the_force_it_shows_at_least() {
         n: 0,
     };
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     let want = 0.8 * r_f;
     assert!(
         matches!(run.outcome, Outcome::ErrorZone { force, .. } if (force - want).abs() < 1e-12),
@@ -112,7 +110,7 @@ fn a_saturated_tare_reading_is_charged_the_force_it_shows_at_least() {
     let r_f = c.scaling().force_range_n();
     let sensor = FnSensor { f: |_| Err(CellError::Saturated { component: "fx", value: 150.0, range: 120.0 }), n: 0 };
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     let want = 1.25 * r_f;
     assert!(
         matches!(run.outcome, Outcome::ErrorZone { force, .. } if (force - want).abs() < 1e-12),
@@ -130,7 +128,7 @@ fn an_error_zone_after_a_motion_is_recorded_once() {
     let limit = cfg.selection().force_limit_n;
     let sensor = ScriptedSensor::new(vec![Wrench::ZERO, Wrench::new([0.0, 0.0, limit * 1.2], [0.0; 3])]);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     assert!(matches!(run.outcome, Outcome::ErrorZone { .. }), "{:?}", run.outcome);
     let errors = run.trace.iter().filter(|s| s.zone == Zone::Error).count();
     assert_eq!((run.trace.len(), errors), (1, 1), "{:#?}", run.trace);
@@ -146,7 +144,7 @@ fn the_settle_delay_is_waited_after_every_motion() {
     let c = Controller::new(cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![Wrench::ZERO]) };
     let t0 = Instant::now();
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     let took = t0.elapsed();
     assert_eq!(run.total_motions, 4);
     // A sleep lasts at least what it was asked for: four motions, four delays.
@@ -158,7 +156,7 @@ fn a_failed_motion_ends_the_run_as_a_typed_cell_fault_with_the_decision_charged(
     let cfg = NncConfig::paper();
     let c = Controller::new(cfg);
     let mut cell = SplitCell { robot: BrokenRobot, sensor: ScriptedSensor::new(vec![Wrench::ZERO]) };
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     match &run.outcome {
         Outcome::CellFault(f) => {
             assert_eq!(f.kind, FaultKind::RobotFault);
@@ -186,7 +184,7 @@ fn a_failed_reading_after_a_motion_ends_the_run_with_that_step_recorded() {
         n: 0,
     };
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
-    let run = c.insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = c.insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     assert!(matches!(&run.outcome, Outcome::CellFault(f) if f.kind == FaultKind::SensorStale), "{:?}", run.outcome);
     assert_eq!((run.total_motions, run.trace.len(), cell.robot.moves.len()), (1, 1, 1));
     assert!(run.trace[0].wrench_after.is_none());
@@ -220,7 +218,7 @@ fn the_path_length_is_the_sum_of_the_commanded_translations() {
     let mut sim = blindfold_sim::SimCell::new(blindfold_sim::SimConfig::default()).unwrap();
     sim.begin_trial(&TrialSetup::from_mm_deg(Geometry::Square, [-2.5, -2.5], 0.0, 1)).unwrap();
     let mut cell = Recording { inner: sim, moves: Vec::new() };
-    let run = Controller::new(cfg).insert(&mut cell, &mut knowledge(&cfg), &meta()).unwrap();
+    let run = Controller::new(cfg).insert(&mut cell, &mut pkb_knowledge(&cfg), &meta()).unwrap();
     let moved = |axis: usize| cell.moves.iter().any(|m| m.translation_m()[axis] != 0.0);
     assert!(moved(0) && moved(1) && moved(2), "the run moved along every axis");
     let want: f64 = cell.moves.iter().map(|m| m.translation_m().iter().map(|d| d * d).sum::<f64>().sqrt()).sum();

@@ -3,13 +3,12 @@
 
 use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
 use blindfold_core::record::{Outcome, Zone};
-use blindfold_core::{Geometry, PrimitiveMotion, SplitCell, Wrench};
+use blindfold_core::{PrimitiveMotion, SplitCell, Wrench};
 use blindfold_nnc::policy::{ExploringNnc, Observation, Policy, StepContext};
-use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb, Scaling};
+use blindfold_nnc::{Controller, InsertionMeta, NncConfig, Pkb, Scaling};
 
-fn meta() -> InsertionMeta {
-    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
-}
+mod common;
+use common::{meta, pkb_knowledge};
 
 /// The sensor reading that the shipped PKB's pattern for `m` was scaled from.
 fn pkb_wrench(cfg: &NncConfig, m: PrimitiveMotion) -> Wrench {
@@ -33,7 +32,7 @@ fn alternating(cfg: &NncConfig, n: usize) -> ScriptedSensor {
 #[test]
 fn the_paper_profile_runs_a_two_cycle_to_the_step_budget() {
     let cfg = NncConfig::paper();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
     assert_eq!(run.outcome, Outcome::StepBudgetExhausted { budget: 300 });
@@ -44,7 +43,7 @@ fn the_paper_profile_runs_a_two_cycle_to_the_step_budget() {
 fn a_detected_limit_cycle_ends_early_with_its_own_outcome() {
     let text = "[policy]\nkind = \"paper\"\n[insertion]\nlimit_cycle_visits = 3\nrecovery_attempts = 0\n";
     let cfg = NncConfig::from_toml_str(text).unwrap();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
     assert_eq!(run.outcome, Outcome::LimitCycle { visits: 3, recoveries: 0 });
@@ -56,7 +55,7 @@ fn a_detected_limit_cycle_ends_early_with_its_own_outcome() {
 fn a_limit_cycle_is_lifted_out_of_before_giving_up() {
     let text = "[policy]\nkind = \"paper\"\n[insertion]\nlimit_cycle_visits = 3\nrecovery_attempts = 2\nrecovery_lift_steps = 4\n";
     let cfg = NncConfig::from_toml_str(text).unwrap();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 1000) };
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
     assert!(matches!(run.outcome, Outcome::LimitCycle { recoveries: 2, .. }), "{:?}", run.outcome);
@@ -72,7 +71,7 @@ fn the_error_zone_is_lifted_out_of_when_recovery_is_on() {
     let limit = cfg.selection().force_limit_n;
     // Free space, a hard contact after the first motion, then free space again once lifted.
     let sensor = ScriptedSensor::new(vec![Wrench::ZERO, Wrench::new([0.0, 0.0, limit * 1.1], [0.0; 3]), Wrench::ZERO]);
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &meta()).unwrap();
     assert_eq!(run.outcome, Outcome::Inserted);
@@ -85,7 +84,7 @@ fn the_error_zone_is_lifted_out_of_when_recovery_is_on() {
 #[test]
 fn the_exploring_policy_never_commands_a_revisit_while_another_motion_is_left() {
     let cfg = NncConfig::default();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut p = ExploringNnc::new(cfg, &mut kb);
     p.begin(&meta());
     // Pressing onto a face after one Z- step: the network's first choice, Z+, would go back to
@@ -104,7 +103,7 @@ fn the_exploring_policy_never_commands_a_revisit_while_another_motion_is_left() 
 fn a_reversal_is_made_at_half_the_step_down_to_the_smallest() {
     let cfg = NncConfig::default();
     let sensor = alternating(&cfg, 1000);
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap();
     let fractions: Vec<f64> = run.trace.iter().take(4).map(|s| s.step_fraction).collect();
@@ -120,7 +119,7 @@ fn a_reversal_is_made_at_half_the_step_down_to_the_smallest() {
 #[test]
 fn the_paper_policy_makes_every_step_at_full_size_and_rank_zero() {
     let cfg = NncConfig::paper();
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating(&cfg, 40) };
     let run = Controller::new(cfg).insert(&mut cell, &mut kb, &meta()).unwrap();
     assert!(run.trace.iter().all(|s| s.step_fraction == 1.0 && s.rank == 0 && !s.recovery));
@@ -133,7 +132,7 @@ fn the_paper_policy_makes_every_step_at_full_size_and_rank_zero() {
 fn an_owned_policy_runs_as_the_borrowing_one() {
     fn assert_send_sync<T: Send + Sync + ?Sized>(_: &T) {}
     for cfg in [NncConfig::default(), NncConfig::paper()] {
-        let kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+        let kb = pkb_knowledge(&cfg);
         let mut borrowed = kb.clone();
         let mut owned = blindfold_nnc::policy::owned_for_config(&cfg, kb);
         assert_send_sync(&owned);
@@ -166,7 +165,7 @@ fn alternating_rz(cfg: &NncConfig, n: usize) -> ScriptedSensor {
 fn rotations_are_refined_only_when_angular_refinement_is_on() {
     let run_with = |toml: &str| {
         let cfg = NncConfig::from_toml_str(toml).unwrap();
-        let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+        let mut kb = pkb_knowledge(&cfg);
         let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: alternating_rz(&cfg, 1000) };
         Controller::new(cfg).insert(&mut cell, &mut kb, &InsertionMeta { learning: false, ..meta() }).unwrap()
     };

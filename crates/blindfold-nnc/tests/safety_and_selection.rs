@@ -6,14 +6,13 @@ use blindfold_core::record::{Outcome, Zone};
 use blindfold_core::{CellError, ForceSensor, Geometry, PrimitiveMotion, SplitCell, Wrench};
 use blindfold_nnc::{Controller, InsertionMeta, Knowledge, NncConfig, Pkb};
 
+mod common;
+use common::{meta, pkb_knowledge};
+
 fn setup() -> (Controller, Knowledge) {
     let cfg = NncConfig::paper();
-    let kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let kb = pkb_knowledge(&cfg);
     (Controller::new(cfg), kb)
-}
-
-fn meta() -> InsertionMeta {
-    InsertionMeta { index: 1, geometry: Geometry::Circular, learning: true, seed: 1 }
 }
 
 #[test]
@@ -199,7 +198,7 @@ fn teaching_never_keeps_a_reading_in_the_error_zone_even_at_the_target() {
 fn with_tare_on_a_first_reading_in_the_error_zone_is_not_tared_away() {
     let cfg = NncConfig::from_toml_str("[sensor]\ntare = true\n").unwrap();
     let limit = cfg.selection().force_limit_n;
-    let mut kb = Knowledge::from_pkb(&Pkb::shipped().unwrap(), cfg.network()).unwrap();
+    let mut kb = pkb_knowledge(&cfg);
     // The load never changes: tared, every later reading would look like free space.
     let w = Wrench::new([0.0, 0.0, limit * 1.05], [0.0; 3]);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor: ScriptedSensor::new(vec![w]) };

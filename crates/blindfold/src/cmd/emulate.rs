@@ -231,13 +231,10 @@ pub fn run(args: EmulateArgs) -> anyhow::Result<()> {
     )
     .context("starting the RSI robot emulator")?;
     eprintln!(
-        "emulating {} (offset {dx} mm, {dy} mm, {drz} deg, seed {}): RSI robot {} -> {target}, Net F/T RDT {}, \
-         calibration {}",
+        "emulating {} (offset {dx} mm, {dy} mm, {drz} deg, seed {}): RSI robot {} -> {target}",
         args.geometry,
         args.seed,
         robot.local_addr(),
-        sensor.rdt_addr(),
-        sensor.calib_addr().map_or_else(|| "-".into(), |a| a.to_string()),
     );
     let t0 = Instant::now();
     while !robot.is_finished() {

@@ -885,9 +885,13 @@ mod tests {
                 let (mut fast, mut base) = ([usize::MAX; kernel::BLOCK], [usize::MAX; kernel::BLOCK]);
                 kernel::best_block(&c, dim, block, &mut scratch, &mut fast);
                 kernel::best_block_baseline(&c, dim, block, &mut scratch, &mut base);
+                let simd = kernel::best_block_simd_paths(&c, dim, block, &mut scratch);
                 for (p, v) in block.chunks_exact(dim).enumerate() {
                     let want = kernel::best(&a.cols, a.stride, &a.denom, &a.recip, v).unwrap();
                     assert_eq!((fast[p], base[p]), (want.0, want.0), "dim {dim}, probe {v:?}");
+                    for (path, out) in &simd {
+                        assert_eq!(out[p], want.0, "{path}: dim {dim}, probe {v:?}");
+                    }
                     assert_eq!(a.choice_of(v, fast[p]).to_bits(), want.1.to_bits());
                 }
             }

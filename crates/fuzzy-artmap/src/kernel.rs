@@ -354,6 +354,11 @@ pub(crate) fn choice_of(w: &[f64], a: &[f64], denom: f64) -> f64 {
 /// without an unrolled path.
 pub(crate) fn best_block(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>, out: &mut [usize; BLOCK]) {
     #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU supports AVX-512F (checked just above).
+        return unsafe { best_block_avx512(c, m, rows, scratch, out) };
+    }
+    #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked just above).
         return unsafe { best_block_avx2(c, m, rows, scratch, out) };
@@ -391,6 +396,151 @@ unsafe fn best_block_avx2(
         if certain & (1 << p) == 0 {
             out[p] = best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
         }
+    }
+}
+
+/// [`best_block`] with AVX-512F: the 16 lanes of a block are two 512-bit registers, so with 32 registers the
+/// running top two never leave them (AVX2 spills them on every category), and the index packing `(t & keep) |
+/// code` is one ternary-logic instruction. The same values as the AVX2 and portable paths (same IEEE operations on
+/// the same operands; `vminpd`/`vmaxpd` have the same operand rule), so the same winners.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn best_block_avx512(
+    c: &Categories<'_>,
+    m: usize,
+    rows: &[f64],
+    scratch: &mut Vec<f64>,
+    out: &mut [usize; BLOCK],
+) {
+    // SAFETY (all arms): AVX-512F is enabled for this function.
+    let lanes = match m {
+        1 => unsafe { avx512::block_fixed::<1>(c, rows) },
+        2 => unsafe { avx512::block_fixed::<2>(c, rows) },
+        3 => unsafe { avx512::block_fixed::<3>(c, rows) },
+        4 => unsafe { avx512::block_fixed::<4>(c, rows) },
+        5 => unsafe { avx512::block_fixed::<5>(c, rows) },
+        6 => unsafe { avx512::block_fixed::<6>(c, rows) },
+        7 => unsafe { avx512::block_fixed::<7>(c, rows) },
+        8 => unsafe { avx512::block_fixed::<8>(c, rows) },
+        12 => unsafe { avx512::block_fixed::<12>(c, rows) },
+        _ => return best_block_impl(c, m, rows, scratch, out),
+    };
+    // SAFETY: AVX-512F is enabled for this function.
+    let certain = unsafe { avx512::finish(&lanes, out) };
+    for (p, a) in rows.chunks_exact(m).enumerate() {
+        if certain & (1 << p) == 0 {
+            out[p] = best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{BLOCK, Categories, INDEX_MASK};
+    use std::arch::x86_64::*;
+
+    /// 8 lanes per register.
+    const V: usize = BLOCK / 8;
+
+    /// `(a & b) | c` as a ternary-logic truth table (bit `4a + 2b + c` of the immediate).
+    const AND_OR: i32 = 0xEA;
+
+    /// `avx2::block_fixed` on 512-bit registers.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn block_fixed<const M: usize>(c: &Categories<'_>, rows: &[f64]) -> Lanes {
+        let last = rows.len() / M - 1;
+        let one = _mm512_set1_pd(1.0);
+        let mut x_on = [[_mm512_setzero_pd(); V]; M];
+        let mut x_off = [[_mm512_setzero_pd(); V]; M];
+        if M == 2 && rows.len() == 2 * BLOCK {
+            // Full block of 2-D points: two loads and two two-source permutes per 8 points.
+            let even = _mm512_set_epi64(14, 12, 10, 8, 6, 4, 2, 0);
+            let odd = _mm512_set_epi64(15, 13, 11, 9, 7, 5, 3, 1);
+            for v in 0..V {
+                // SAFETY: 16 in-bounds f64 (rows.len() == 2 * BLOCK); unaligned loads.
+                let (l0, l1) =
+                    unsafe { (_mm512_loadu_pd(rows[16 * v..].as_ptr()), _mm512_loadu_pd(rows[16 * v + 8..].as_ptr())) };
+                x_on[0][v] = _mm512_permutex2var_pd(l0, even, l1);
+                // (`1 % M`: the index must compile for every M; this branch only runs for M = 2.)
+                x_on[1 % M][v] = _mm512_permutex2var_pd(l0, odd, l1);
+            }
+        } else {
+            for v in 0..V {
+                let p: [usize; 8] = std::array::from_fn(|l| (v * 8 + l).min(last) * M);
+                for k in 0..M {
+                    x_on[k][v] = _mm512_set_pd(
+                        rows[p[7] + k],
+                        rows[p[6] + k],
+                        rows[p[5] + k],
+                        rows[p[4] + k],
+                        rows[p[3] + k],
+                        rows[p[2] + k],
+                        rows[p[1] + k],
+                        rows[p[0] + k],
+                    );
+                }
+            }
+        }
+        for k in 0..M {
+            for v in 0..V {
+                x_off[k][v] = _mm512_sub_pd(one, x_on[k][v]);
+            }
+        }
+        let mut top = [_mm512_set1_pd(f64::NEG_INFINITY); V];
+        let mut second = [_mm512_set1_pd(f64::NEG_INFINITY); V];
+        let keep = _mm512_set1_epi64(!INDEX_MASK as i64);
+        let mut code = INDEX_MASK;
+        for (w, &r) in c.weights.chunks_exact(2 * M).zip(c.recip) {
+            let mut w_on = [_mm512_setzero_pd(); M];
+            let mut w_off = [_mm512_setzero_pd(); M];
+            for k in 0..M {
+                w_on[k] = _mm512_set1_pd(w[k]);
+                w_off[k] = _mm512_set1_pd(w[M + k]);
+            }
+            let rv = _mm512_set1_pd(r);
+            let cv = _mm512_set1_epi64(code as i64);
+            for v in 0..V {
+                let mut s = _mm512_min_pd(w_on[0], x_on[0][v]);
+                for k in 1..M {
+                    s = _mm512_add_pd(s, _mm512_min_pd(w_on[k], x_on[k][v]));
+                }
+                for k in 0..M {
+                    s = _mm512_add_pd(s, _mm512_min_pd(w_off[k], x_off[k][v]));
+                }
+                let prod = _mm512_castpd_si512(_mm512_mul_pd(s, rv));
+                let t = _mm512_castsi512_pd(_mm512_ternarylogic_epi64::<AND_OR>(prod, keep, cv));
+                second[v] = _mm512_max_pd(second[v], _mm512_min_pd(t, top[v]));
+                top[v] = _mm512_max_pd(t, top[v]);
+            }
+            code = code.wrapping_sub(1);
+        }
+        Lanes { top, second }
+    }
+
+    /// `avx2::finish` on 512-bit registers.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn finish(lanes: &Lanes, out: &mut [usize; BLOCK]) -> u32 {
+        let (c, tiny) = (_mm512_set1_pd(1.0 - 1e-8), _mm512_set1_pd(1e-300));
+        let inf = _mm512_set1_pd(f64::INFINITY);
+        let index_mask = _mm512_set1_epi64(INDEX_MASK as i64);
+        let mut certain = 0u32;
+        for v in 0..V {
+            let top = lanes.top[v];
+            let bound = _mm512_sub_pd(_mm512_mul_pd(top, c), tiny);
+            let ok = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(lanes.second[v], bound)
+                & _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(top), inf);
+            certain |= u32::from(ok) << (8 * v);
+            let index = _mm512_sub_epi64(index_mask, _mm512_and_si512(_mm512_castpd_si512(top), index_mask));
+            // SAFETY: 8 in-bounds usize (64-bit on x86_64); unaligned store.
+            unsafe { _mm512_storeu_si512(out[8 * v..].as_mut_ptr().cast(), index) };
+        }
+        certain
+    }
+
+    /// Per lane, in registers: the largest and second largest packed approximate choice.
+    pub(super) struct Lanes {
+        top: [__m512d; V],
+        second: [__m512d; V],
     }
 }
 
@@ -519,6 +669,35 @@ pub(crate) fn all_in_unit(x: &[f64]) -> bool {
 fn all_in_unit_impl(x: &[f64]) -> bool {
     // `&`, not `&&`: no early exit inside a chunk, so the loop vectorises; NaN fails the range test.
     x.chunks(256).all(|chunk| chunk.iter().fold(true, |ok, v| ok & (0.0..=1.0).contains(v)))
+}
+
+/// The results of every SIMD path of [`best_block`] this CPU can run (AVX-512F, AVX2), for the test that all paths
+/// agree: the dispatch takes only the widest.
+#[cfg(test)]
+pub(crate) fn best_block_simd_paths(
+    c: &Categories<'_>,
+    m: usize,
+    rows: &[f64],
+    scratch: &mut Vec<f64>,
+) -> Vec<(&'static str, [usize; BLOCK])> {
+    #[allow(unused_mut)]
+    let mut paths = Vec::new();
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            let mut out = [usize::MAX; BLOCK];
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            unsafe { best_block_avx512(c, m, rows, scratch, &mut out) };
+            paths.push(("avx512f", out));
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            let mut out = [usize::MAX; BLOCK];
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { best_block_avx2(c, m, rows, scratch, &mut out) };
+            paths.push(("avx2", out));
+        }
+    }
+    paths
 }
 
 /// [`best_block`] without dispatch, for the test that all paths agree.

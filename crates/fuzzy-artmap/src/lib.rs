@@ -83,7 +83,9 @@
 //! ties to the lowest index). When the runner-up is below the top by more than `1e-8` relative, far beyond the
 //! roundings and the index bits, the top category is the exact argmax of eq. 2; otherwise (a tie or near tie, rare
 //! except for duplicate categories) that input is recomputed by the single-input kernel. Inputs are validated in
-//! one vectorised pass first; nothing is allocated per input.
+//! one vectorised pass first; nothing is allocated per input. The block pass has AVX-512F and AVX2 forms, the widest
+//! the CPU has chosen at run time (with AVX-512F the 16 lanes are two registers and the running top two never leave
+//! the register file: about 1.5x the AVX2 form's speed), and a portable one; all give the same winners.
 //!
 //! **Paper search rule, fast.** Under [`SearchRule::Paper`] a committed category with `T_j < T_u` is never
 //! searched: the search stops at the first candidate below `T_u` and commits the uncommitted node. The first

@@ -137,7 +137,7 @@ impl PrimitiveMotion {
 
     /// Its direction.
     pub fn sign(self) -> Sign {
-        if self.index() % 2 == 0 { Sign::Plus } else { Sign::Minus }
+        if self.index().is_multiple_of(2) { Sign::Plus } else { Sign::Minus }
     }
 
     /// The motion in the opposite direction.

@@ -369,7 +369,7 @@ fn clock<W: Workcell + Send>(
             }
         }
         k += 1;
-        if s.late_every.is_some_and(|n| n > 0 && k % n == 0) && reply.is_some() {
+        if s.late_every.is_some_and(|n| n > 0 && k.is_multiple_of(n)) && reply.is_some() {
             reply = None;
             stale += 1;
         }

@@ -434,10 +434,10 @@ fn nnc_toml_run(d: &[u8]) -> Result<bool, String> {
     let Ok(text) = std::str::from_utf8(d) else { return Ok(false) };
     let Ok(cfg) = NncConfig::from_toml_str(text) else { return Ok(false) };
     let pkb = Pkb::shipped().map_err(|e| e.to_string())?;
-    if pkb.check_scaling(cfg.sensor(), "shipped").is_ok() {
-        if let Ok(mut k) = Knowledge::from_pkb(&pkb, cfg.network()) {
-            use_knowledge(&mut k)?;
-        }
+    if pkb.check_scaling(cfg.sensor(), "shipped").is_ok()
+        && let Ok(mut k) = Knowledge::from_pkb(&pkb, cfg.network())
+    {
+        use_knowledge(&mut k)?;
     }
     let _ = blindfold_nnc::Controller::new(cfg);
     Ok(true)

@@ -165,7 +165,7 @@ impl Record {
 /// # Errors
 /// [`FrameError::WrongLength`] otherwise.
 pub fn records(d: &[u8]) -> Result<impl Iterator<Item = Record> + '_, FrameError> {
-    if d.is_empty() || d.len() % RECORD_LEN != 0 || d.len() > RECORD_LEN * MAX_RECORDS_PER_DATAGRAM {
+    if d.is_empty() || !d.len().is_multiple_of(RECORD_LEN) || d.len() > RECORD_LEN * MAX_RECORDS_PER_DATAGRAM {
         return Err(FrameError::WrongLength { len: d.len(), expected: "a multiple of 36, 36 to 1440" });
     }
     Ok(d.chunks_exact(RECORD_LEN).map(|c| Record::decode(c).unwrap_or_default()))

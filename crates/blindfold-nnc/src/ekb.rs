@@ -342,10 +342,10 @@ impl Ekb {
     pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<Self, EkbError> {
         let p = || path.to_path_buf();
         // Schema 1: a JSON header line with `payload_bytes`, then the payload.
-        if let Some(nl) = bytes.iter().position(|&b| b == b'\n') {
-            if let Ok(header) = serde_json::from_slice::<HeaderV1>(&bytes[..nl]) {
-                return Self::from_v1(&header, &bytes[nl + 1..], path);
-            }
+        if let Some(nl) = bytes.iter().position(|&b| b == b'\n')
+            && let Ok(header) = serde_json::from_slice::<HeaderV1>(&bytes[..nl])
+        {
+            return Self::from_v1(&header, &bytes[nl + 1..], path);
         }
         let probe: Probe = serde_json::from_slice(bytes).map_err(|e| EkbError::NotAnEkb {
             path: p(),

@@ -136,10 +136,10 @@ impl MotionNet {
         let out = self.net.train_one(pattern, &encoding::encode(motion))?;
         // The cache: a new or widened ARTb category can change what a prototype decodes to (then every
         // link through it), otherwise only the trained ARTa category's link changed.
-        if let Some(k) = out.art_b_category() {
-            if self.motion_of_b.get(k) != Some(&self.decode_b(k)) || self.motion_of_b.len() != self.net.art_b().len() {
-                self.rebuild_cache();
-            }
+        if let Some(k) = out.art_b_category()
+            && (self.motion_of_b.get(k) != Some(&self.decode_b(k)) || self.motion_of_b.len() != self.net.art_b().len())
+        {
+            self.rebuild_cache();
         }
         if let Some(j) = out.art_a_category() {
             let m = self.link_motion(j);

@@ -144,10 +144,10 @@ pub fn table1_html(record: &CampaignRecord) -> String {
         let paper = paper_row(record, ins);
         let _ = write!(h, "<tr{}>", if ins.learning { "" } else { " class=\"off\"" });
         let mut offset_text = offset(ins.offset_mm, ins.offset_deg);
-        if let Some(p) = paper {
-            if p.offset_mm != ins.offset_mm || p.offset_deg != ins.offset_deg || p.geometry != ins.geometry {
-                offset_text.push_str(&format!(" [paper: {} {}]", p.geometry, offset(p.offset_mm, p.offset_deg)));
-            }
+        if let Some(p) = paper
+            && (p.offset_mm != ins.offset_mm || p.offset_deg != ins.offset_deg || p.geometry != ins.geometry)
+        {
+            offset_text.push_str(&format!(" [paper: {} {}]", p.geometry, offset(p.offset_mm, p.offset_deg)));
         }
         let _ = write!(
             h,

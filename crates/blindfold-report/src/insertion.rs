@@ -85,10 +85,10 @@ pub(crate) fn traces(ins: &InsertionRecord) -> [Vec<(f64, f64)>; 6] {
     for s in &ins.trace {
         push(s.step as f64, s.wrench_before.components());
     }
-    if let Some(last) = ins.trace.last() {
-        if let Some(w) = last.wrench_after {
-            push(last.step as f64 + 1.0, w.components());
-        }
+    if let Some(last) = ins.trace.last()
+        && let Some(w) = last.wrench_after
+    {
+        push(last.step as f64 + 1.0, w.components());
     }
     out
 }

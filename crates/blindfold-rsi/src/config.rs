@@ -135,10 +135,10 @@ impl RsiSettings {
         if self.connect_timeout.is_zero() {
             return Err(ConfigError::Duration { name: "connect_timeout", value_ms: 0, reason: "must be > 0" });
         }
-        if let Some(p) = self.rt_priority {
-            if !(1..=99).contains(&p) {
-                return Err(ConfigError::Priority(p));
-            }
+        if let Some(p) = self.rt_priority
+            && !(1..=99).contains(&p)
+        {
+            return Err(ConfigError::Priority(p));
         }
         Ok(RsiConfig { s: self, clock: Arc::new(SystemClock) })
     }

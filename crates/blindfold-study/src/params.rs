@@ -166,10 +166,10 @@ impl TaskSpec {
         if let Some(nm) = std_dev("sensor-bias-nm", t.sensor_bias_nm, 1.0, "a standard deviation in [0, 1] N m")? {
             sim.sensor.bias_std_nm = nm;
         }
-        if let Some([lo, hi]) = t.friction {
-            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= 2.0) {
-                return Err(invalid("friction", format!("{lo},{hi}"), "0 <= lo <= hi <= 2"));
-            }
+        if let Some([lo, hi]) = t.friction
+            && !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= 2.0)
+        {
+            return Err(invalid("friction", format!("{lo},{hi}"), "0 <= lo <= hi <= 2"));
         }
         if let Some(mm) = t.clearance_mm {
             if !(mm.is_finite() && mm > 0.0 && mm <= 2.0) {

@@ -806,7 +806,7 @@ mod tests {
             a.train_one(&v).unwrap();
         }
         let n = a.len();
-        assert!(n > 2 * kernel::LANES && n % kernel::LANES != 0, "need chunks and padding: {n}");
+        assert!(n > 2 * kernel::LANES && !n.is_multiple_of(kernel::LANES), "need chunks and padding: {n}");
         // Exact ties in T (a duplicate category) must go to the lowest index in every path.
         let dup: Vec<f64> = a.weights(n - 1).to_vec();
         a.weights.extend_from_slice(&dup);

@@ -714,8 +714,8 @@ pub(crate) fn best_block_baseline(
 
 #[inline(always)]
 fn best_block_impl(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>, out: &mut [usize; BLOCK]) {
-    debug_assert!(m >= 1 && !rows.is_empty() && rows.len() % m == 0 && rows.len() / m <= BLOCK);
-    debug_assert!(!c.weights.is_empty() && c.weights.len() % (2 * m) == 0);
+    debug_assert!(m >= 1 && !rows.is_empty() && rows.len().is_multiple_of(m) && rows.len() / m <= BLOCK);
+    debug_assert!(!c.weights.is_empty() && c.weights.len().is_multiple_of(2 * m));
     let exact = |a: &[f64]| best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
     if c.weights.len() / (2 * m) > 1 << INDEX_BITS {
         for (p, a) in rows.chunks_exact(m).enumerate() {

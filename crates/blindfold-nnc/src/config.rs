@@ -158,6 +158,8 @@ pub struct RawPolicy {
     pub prune_misleading: Option<bool>,
     /// Misleading recalls before a learned category can be pruned.
     pub prune_min_failures: Option<u32>,
+    /// A recall helped when F_after < this ratio x F_before (1: any fall of F).
+    pub prune_confirm_ratio: Option<f64>,
     /// Recall a learned category's motion at the step size that earned it.
     pub recall_step_fraction: Option<bool>,
     /// Recall a learned category only within this many net Z- steps of where it was learned
@@ -403,6 +405,9 @@ pub struct PolicyConfig {
     pub prune_misleading: bool,
     /// Misleading recalls before a learned category can be pruned.
     pub prune_min_failures: u32,
+    /// A recall helped when F_after < this ratio x F_before (1: any fall of F; eq. 1's ratio: the
+    /// relief that earned the pair).
+    pub prune_confirm_ratio: f64,
     /// Which pairs are offered to the selection module.
     pub learn: LearnRule,
     /// Recall a learned category's motion at the step size that earned it.
@@ -705,6 +710,10 @@ impl NncConfig {
                 }
                 f
             },
+            prune_confirm_ratio: {
+                let r = p.prune_confirm_ratio.unwrap_or(1.0);
+                check("policy.prune_confirm_ratio", r, r > 0.0 && r <= 1.0, "must be in (0, 1]")?
+            },
             learn: p.learn.unwrap_or(LearnRule::Corrections),
             recall_step_fraction: p.recall_step_fraction.unwrap_or(true),
             recall_depth_window: {
@@ -851,6 +860,7 @@ impl NncConfig {
                 avoid_revisits: Some(p.avoid_revisits),
                 prune_misleading: Some(p.prune_misleading),
                 prune_min_failures: Some(p.prune_min_failures),
+                prune_confirm_ratio: Some(p.prune_confirm_ratio),
                 recall_step_fraction: Some(p.recall_step_fraction),
                 recall_depth_window: Some(p.recall_depth_window),
                 recall_sign_check: Some(p.recall_sign_check),

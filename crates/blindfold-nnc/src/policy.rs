@@ -458,7 +458,8 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         // motion "works").
         let in_contact = t.before.force_n >= self.cfg.selection().free_space_threshold_n;
         if let (Some(j), true) = (a.category, in_contact && a.motion.is_alignment()) {
-            self.knowledge.borrow_mut().record_recall(j, t.after.force_n < t.before.force_n);
+            let helped = t.after.force_n < self.cfg.policy().prune_confirm_ratio * t.before.force_n;
+            self.knowledge.borrow_mut().record_recall(j, helped);
         }
         // A correction is a motion the network would not have made as it was: another motion than
         // its first choice, or its choice at a size the bisection found. The size is kept with

@@ -363,3 +363,42 @@ fn in_contact_z_minus_is_still_made_when_it_is_the_networks_own_first_choice() {
     let a = decide(&cfg, &mut kb, &obs, 0);
     assert_eq!((a.motion, a.rank), (PrimitiveMotion::ZMinus, 0), "{a:?}");
 }
+
+#[test]
+fn with_a_confirmation_ratio_a_recall_helps_only_when_f_falls_below_that_fraction() {
+    let cfg = default_with(|r| r.policy.prune_confirm_ratio = Some(0.5));
+    let (mut kb, c) = knowledge(&cfg, PATTERN, LEARNED, 0);
+    {
+        let mut p = ExploringNnc::new(cfg, &mut kb);
+        p.begin(&meta());
+        let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+        let action = Action { motion: LEARNED, step_fraction: 1.0, category: Some(c), rank: 0, refined: false, free: None };
+        for after in [CONTACT_N * 0.9, CONTACT_N * 0.5, CONTACT_N * 0.49] {
+            let t = Transition {
+                before: &observation(PATTERN, CONTACT_N),
+                action: &action,
+                after: &observation(PATTERN, after),
+                context: &ctx,
+            };
+            p.learn(&t).unwrap();
+        }
+    }
+    // 0.9 F and 0.5 F are not below half of F: misled; 0.49 F is.
+    let s = kb.recall_stats(c);
+    assert_eq!((s.helped, s.misled), (1, 2));
+}
+
+#[test]
+fn a_confirmation_ratio_outside_zero_to_one_is_rejected() {
+    for bad in [0.0, -0.1, 1.01, f64::NAN, f64::INFINITY] {
+        let mut raw = NncConfig::default().to_raw();
+        raw.policy.prune_confirm_ratio = Some(bad);
+        let e = NncConfig::from_raw(raw).expect_err("out of range");
+        assert!(e.to_string().contains("prune_confirm_ratio"), "{bad}: {e}");
+    }
+    for good in [1e-3, 0.1, 1.0] {
+        let mut raw = NncConfig::default().to_raw();
+        raw.policy.prune_confirm_ratio = Some(good);
+        assert_eq!(NncConfig::from_raw(raw).unwrap().policy().prune_confirm_ratio, good);
+    }
+}

@@ -168,6 +168,10 @@ pub struct RawPolicy {
     /// Recall a learned category only where the load along its motion's own axis has the sign
     /// it had when the pair was earned.
     pub recall_sign_check: Option<bool>,
+    /// A rotation the exploring policy takes as a ranked alternative turns the way the moment
+    /// last felt in contact about its axis pushes, when that moment is at least this many N m
+    /// (0: off).
+    pub turn_with_moment_nm: Option<f64>,
     /// `eq1` (every pair eq. 1 accepts) or `corrections` (only pairs whose motion was not the
     /// network's first choice).
     pub learn: Option<LearnRule>,
@@ -418,6 +422,9 @@ pub struct PolicyConfig {
     /// Recall a learned category only where the reading's component along its motion's axis has
     /// the sign of the category's box (see [`crate::Knowledge::load_sign_agrees`]).
     pub recall_sign_check: bool,
+    /// Explored rotations turn with the moment last felt in contact about their axis when it is
+    /// at least this many N m (0: off; see [`crate::ExploringNnc`]).
+    pub turn_with_moment_nm: f64,
 }
 
 /// Validated teaching procedure settings (section 5.1).
@@ -728,6 +735,10 @@ impl NncConfig {
                 w
             },
             recall_sign_check: p.recall_sign_check.unwrap_or(true),
+            turn_with_moment_nm: {
+                let m = p.turn_with_moment_nm.unwrap_or(0.03);
+                check("policy.turn_with_moment_nm", m, m >= 0.0, "must be >= 0 (N m; 0 = off)")?
+            },
         };
 
         let t = &raw.teach;
@@ -864,6 +875,7 @@ impl NncConfig {
                 recall_step_fraction: Some(p.recall_step_fraction),
                 recall_depth_window: Some(p.recall_depth_window),
                 recall_sign_check: Some(p.recall_sign_check),
+                turn_with_moment_nm: Some(p.turn_with_moment_nm),
                 learn: Some(p.learn),
             },
             safety: {

@@ -25,6 +25,12 @@
 //!     is made at half that one's size (down to `min_step_fraction`): with 0.5 mm steps against
 //!     0.1 mm clearance a reversal says the target lies between the two poses, and halving is
 //!     bisection. Full steps return after `refine_reset_z_steps` consecutive Z- steps;
+//!   - **turning with the felt moment**: a rotation taken as a ranked alternative of the PKB turns
+//!     the way the moment about its axis in the last contact reading pushes (`policy.
+//!     turn_with_moment_nm`, the smallest moment that counts), as the PKB's own rotations answer a
+//!     moment of their sign. The alternative after a lift is chosen in free space, where the
+//!     reading holds no moment and the ranking's order alone would pick the sign: repeated, that
+//!     drifts a turned peg further from the hole's orientation;
 //!   - **confidence pruning** (Carpenter & Tan's confidence factors, measured on-line): each
 //!     category counts recalls followed by a lower F (helped) and by an F at least as high
 //!     (misled); a learned category that misled at least `prune_min_failures` times and more often
@@ -40,7 +46,7 @@ use crate::knowledge::{Knowledge, KnowledgeError};
 use crate::pattern::Pattern;
 use crate::selection::{self, Verdict};
 use blindfold_core::record::{PatternRecord, Provenance};
-use blindfold_core::{Axis, PoseIncrement, PrimitiveMotion, Wrench};
+use blindfold_core::{Axis, PoseIncrement, PrimitiveMotion, Sign, Wrench};
 use std::borrow::BorrowMut;
 use std::collections::HashMap;
 
@@ -296,12 +302,23 @@ pub struct ExploringNnc<K: BorrowMut<Knowledge>> {
     last: [Option<(PrimitiveMotion, f64)>; 6],
     /// Consecutive Z- steps.
     descending: usize,
+    /// The moments `[mx, my, mz]` (N m) of the last reading in contact in this insertion (since
+    /// the last recovery).
+    felt: [f64; 3],
 }
 
 impl<K: BorrowMut<Knowledge>> ExploringNnc<K> {
     /// Over `knowledge`, with `cfg`'s policy settings.
     pub fn new(cfg: NncConfig, knowledge: K) -> Self {
-        ExploringNnc { cfg, knowledge, meta: None, visited: HashMap::new(), last: [None; 6], descending: 0 }
+        ExploringNnc {
+            cfg,
+            knowledge,
+            meta: None,
+            visited: HashMap::new(),
+            last: [None; 6],
+            descending: 0,
+            felt: [0.0; 3],
+        }
     }
 
     /// The knowledge base.
@@ -342,6 +359,7 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         self.visited.insert(key(&[0.0; 6]), 1);
         self.last = [None; 6];
         self.descending = 0;
+        self.felt = [0.0; 3];
     }
 
     fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
@@ -388,8 +406,28 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
         let steps = *self.cfg.steps();
         let in_contact = obs.force_n >= self.cfg.selection().free_space_threshold_n;
+        if in_contact {
+            let w = &obs.wrench;
+            self.felt = [w.mx_nm, w.my_nm, w.mz_nm];
+        }
         let mut fallback = None;
         for (rank, &(_, category, motion)) in order.iter().enumerate() {
+            // An explored rotation (a ranked PKB alternative; a learned pair has its own sign
+            // check) turns the way the moment felt in contact about its axis pushes: the PKB's
+            // rotations answer a moment of their own sign, and a free-space reading after a lift
+            // says nothing about which way to turn.
+            let (motion, category) = match motion.axis() {
+                a if !a.is_linear() && rank > 0 && p.turn_with_moment_nm > 0.0 && kb.is_pkb_category(category) => {
+                    let m = self.felt[a.index() - 3];
+                    if m.abs() >= p.turn_with_moment_nm && (m > 0.0) != (motion.sign() == Sign::Plus) {
+                        let o = motion.opposite();
+                        (o, ranking[o.index()].map_or(category, |(_, j)| j))
+                    } else {
+                        (motion, category)
+                    }
+                }
+                _ => (motion, category),
+            };
             // Never explore *into* a load: Z- in contact only as the network's own first choice
             // (pressing harder where the network said otherwise is how sensors and parts break).
             if rank > 0 && in_contact && motion == PrimitiveMotion::ZMinus {
@@ -475,6 +513,7 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         // After a lift the arm comes back down along new poses; refined steps restart at full size.
         self.last = [None; 6];
         self.descending = 0;
+        self.felt = [0.0; 3];
     }
 
     fn knowledge(&self) -> Option<&Knowledge> {

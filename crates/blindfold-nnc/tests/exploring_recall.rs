@@ -372,7 +372,8 @@ fn with_a_confirmation_ratio_a_recall_helps_only_when_f_falls_below_that_fractio
         let mut p = ExploringNnc::new(cfg, &mut kb);
         p.begin(&meta());
         let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
-        let action = Action { motion: LEARNED, step_fraction: 1.0, category: Some(c), rank: 0, refined: false, free: None };
+        let action =
+            Action { motion: LEARNED, step_fraction: 1.0, category: Some(c), rank: 0, refined: false, free: None };
         for after in [CONTACT_N * 0.9, CONTACT_N * 0.5, CONTACT_N * 0.49] {
             let t = Transition {
                 before: &observation(PATTERN, CONTACT_N),

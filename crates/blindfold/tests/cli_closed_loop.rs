@@ -112,7 +112,7 @@ fn a_campaign_killed_at_random_points_and_resumed_ends_as_the_uninterrupted_run(
     std::fs::create_dir(&run_dir).unwrap();
     let campaign = |cwd: &Path| {
         let mut c = blindfold();
-        c.args(["campaign", "--protocol", "random", "--insertions", "10", "--seed", "3", "--deterministic"])
+        c.args(["campaign", "--protocol", "random", "--insertions", "20", "--seed", "3", "--deterministic"])
             .args(["--ekb", "ekb.json", "--json", "run.json"])
             .current_dir(cwd);
         c
@@ -121,7 +121,7 @@ fn a_campaign_killed_at_random_points_and_resumed_ends_as_the_uninterrupted_run(
     let out = run(&mut campaign(&ref_dir));
     assert!(ref_json.exists(), "{}", text(&out.stderr));
     let n = recorded(&ref_json);
-    assert_eq!(n, 10);
+    assert_eq!(n, 20);
 
     let (ekb, json) = (run_dir.join("ekb.json"), run_dir.join("run.json"));
     // SplitMix64, seeded: where to kill (after how many finished insertions, then how many ms later).
@@ -137,15 +137,16 @@ fn a_campaign_killed_at_random_points_and_resumed_ends_as_the_uninterrupted_run(
     for attempt in 0..20 {
         let before = recorded(&json);
         let mut child = campaign(&run_dir).arg("--resume").stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
-        // The last attempts run to the end.
-        if attempt < 4 {
-            let wait_for = (before + 1 + next(2) as usize).min(n - 1);
+        // The last attempts run to the end. An insertion takes a few ms to tens of ms: the kill lands within
+        // the next insertion or two, and never waits for the last ones (which would let the campaign end first).
+        if attempt < 6 {
+            let wait_for = (before + 1 + next(2) as usize).min(n - 4);
             let t0 = Instant::now();
             while recorded(&json) < wait_for && child.try_wait().unwrap().is_none() {
                 assert!(t0.elapsed() < Duration::from_secs(300), "the campaign made no progress");
                 std::thread::sleep(Duration::from_millis(1));
             }
-            std::thread::sleep(Duration::from_millis(next(60)));
+            std::thread::sleep(Duration::from_millis(next(15)));
             let _ = child.kill();
         }
         let status = child.wait().unwrap();

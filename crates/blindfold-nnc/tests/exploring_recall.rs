@@ -3,7 +3,7 @@
 //! often enough; and how it sizes a step, and what it offers for learning.
 
 use blindfold_core::record::Provenance;
-use blindfold_core::{Geometry, PrimitiveMotion, Wrench};
+use blindfold_core::{Axis, Geometry, PrimitiveMotion, Sign, Wrench};
 use blindfold_nnc::config::RawConfig;
 use blindfold_nnc::policy::{Action, Observation, Policy, StepContext, Transition};
 use blindfold_nnc::selection::Verdict;
@@ -402,4 +402,61 @@ fn a_confirmation_ratio_outside_zero_to_one_is_rejected() {
         raw.policy.prune_confirm_ratio = Some(good);
         assert_eq!(NncConfig::from_raw(raw).unwrap().policy().prune_confirm_ratio, good);
     }
+}
+
+#[test]
+fn an_explored_rotation_turns_with_the_moment_felt_in_the_last_contact() {
+    use PrimitiveMotion as M;
+    let off = default_with(|r| {
+        r.policy.refine_steps = Some(false);
+        r.policy.turn_with_moment_nm = Some(0.0);
+    });
+    let on = default_with(|r| {
+        r.policy.refine_steps = Some(false);
+        r.policy.turn_with_moment_nm = Some(0.03);
+    });
+    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+    // After a lift: free space, the first choice (Z-) back to a visited pose, so the next-ranked motion.
+    let free = observation([0.5; 6], off.selection().free_space_threshold_n * 0.5);
+    let mut kb = pkb_knowledge(&off);
+    let blind = visited(&off, &mut kb, &[(M::ZMinus, 1)]).decide(&free, &ctx).unwrap();
+    let axis = blind.motion.axis();
+    assert!(!axis.is_linear() && blind.rank > 0, "the setting explores a rotation after a lift: {blind:?}");
+    let sign = if blind.motion.sign() == Sign::Plus { 1.0 } else { -1.0 };
+    // A contact reading whose moment about that axis is `m` N m, then the free-space one.
+    let after_contact = |cfg: &NncConfig, kb: &mut Knowledge, m: f64, recover: bool| {
+        let mut w = Wrench::ZERO;
+        match axis {
+            Axis::Rx => w.mx_nm = m,
+            Axis::Ry => w.my_nm = m,
+            _ => w.mz_nm = m,
+        }
+        let contact = Observation { wrench: w, force_n: CONTACT_N, pattern: PATTERN };
+        let mut p = visited(cfg, kb, &[(M::ZMinus, 1)]);
+        p.decide(&contact, &ctx).unwrap();
+        if recover {
+            p.recovered();
+        }
+        p.decide(&free, &ctx).unwrap().motion
+    };
+    // Against the ranking's sign, at or above the threshold: the other way.
+    assert_eq!(after_contact(&on, &mut kb, -sign * 0.05, false), blind.motion.opposite());
+    assert_eq!(after_contact(&on, &mut kb, -sign * 0.03, false), blind.motion.opposite());
+    // With it, below the threshold, after a recovery (nothing felt since), or switched off: the ranking's sign.
+    assert_eq!(after_contact(&on, &mut kb, sign * 0.05, false), blind.motion);
+    assert_eq!(after_contact(&on, &mut kb, -sign * 0.02, false), blind.motion);
+    assert_eq!(after_contact(&on, &mut kb, -sign * 0.05, true), blind.motion);
+    assert_eq!(after_contact(&off, &mut kb, -sign * 0.05, false), blind.motion);
+}
+
+#[test]
+fn a_negative_or_non_finite_moment_threshold_is_rejected() {
+    for bad in [-0.01, f64::NAN, f64::INFINITY] {
+        let mut raw = NncConfig::default().to_raw();
+        raw.policy.turn_with_moment_nm = Some(bad);
+        let e = NncConfig::from_raw(raw).expect_err("invalid");
+        assert!(e.to_string().contains("turn_with_moment_nm"), "{bad}: {e}");
+    }
+    assert_eq!(NncConfig::default().policy().turn_with_moment_nm, 0.03);
+    assert_eq!(NncConfig::paper().policy().turn_with_moment_nm, 0.0);
 }

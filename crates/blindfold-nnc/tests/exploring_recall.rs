@@ -447,6 +447,8 @@ fn an_explored_rotation_turns_with_the_moment_felt_in_the_last_contact() {
     assert_eq!(after_contact(&on, &mut kb, -sign * 0.02, false), blind.motion);
     assert_eq!(after_contact(&on, &mut kb, -sign * 0.05, true), blind.motion);
     assert_eq!(after_contact(&off, &mut kb, -sign * 0.05, false), blind.motion);
+    // Off, the felt moment plays no part at all, whatever its sign.
+    assert_eq!(after_contact(&off, &mut kb, sign * 0.05, false), blind.motion);
 }
 
 #[test]

@@ -897,4 +897,29 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn batch_choice_is_exact_past_the_index_bits_of_the_packed_pass() {
+        // More categories than the packed pass has index bits for (2^20): point categories spread over [0, 1],
+        // the last ones winning the probes near 1. Every SIMD path takes the exact kernel then.
+        let params = FuzzyArtParams { alpha: 0.001, beta: 1.0, rho: 0.9, search: SearchRule::Paper }.check().unwrap();
+        let mut a = FuzzyArt::new(params, 1).unwrap();
+        let n = (1usize << 20) + 3;
+        a.weights = (0..n)
+            .flat_map(|j| {
+                let v = j as f64 / (n - 1) as f64;
+                [v, 1.0 - v]
+            })
+            .collect();
+        a.counts = vec![1; n];
+        a.rebuild_derived();
+        let probes = [1.0, 0.0, 0.5, 1.0 - 1e-7, 0.999_999_5];
+        let mut out = vec![Choice { category: usize::MAX, choice: 0.0 }; probes.len()];
+        a.choose_batch(&probes, &mut out).unwrap();
+        for (&x, got) in probes.iter().zip(&out) {
+            let want = a.choose(&[x]).unwrap();
+            assert_eq!((got.category, got.choice.to_bits()), (want.category, want.choice.to_bits()), "probe {x}");
+        }
+        assert_eq!(out[0].category, n - 1, "the last category wins at 1");
+    }
 }

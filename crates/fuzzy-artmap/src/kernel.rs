@@ -339,6 +339,33 @@ pub(crate) fn choice_of(w: &[f64], a: &[f64], denom: f64) -> f64 {
     s / denom
 }
 
+/// `$path::block_fixed::<M>(c, rows)` for the unrolled dimensions `M` (1-8 and 12), else `$other`.
+macro_rules! by_dimension {
+    ($m:expr, $path:ident, $c:expr, $rows:expr, $other:expr) => {
+        match $m {
+            1 => $path::block_fixed::<1>($c, $rows),
+            2 => $path::block_fixed::<2>($c, $rows),
+            3 => $path::block_fixed::<3>($c, $rows),
+            4 => $path::block_fixed::<4>($c, $rows),
+            5 => $path::block_fixed::<5>($c, $rows),
+            6 => $path::block_fixed::<6>($c, $rows),
+            7 => $path::block_fixed::<7>($c, $rows),
+            8 => $path::block_fixed::<8>($c, $rows),
+            12 => $path::block_fixed::<12>($c, $rows),
+            _ => $other,
+        }
+    };
+}
+
+/// Writes the exact winner ([`best`]) of every row of `rows` whose bit in `certain` is clear into `out`.
+fn recompute(c: &Categories<'_>, m: usize, rows: &[f64], certain: u32, out: &mut [usize; BLOCK]) {
+    for (p, a) in rows.chunks_exact(m).enumerate() {
+        if certain & (1 << p) == 0 {
+            out[p] = best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
+        }
+    }
+}
+
 /// The exact `argmax_j T_j` (ties to the lowest index) of each of the `rows.len() / m` inputs of `rows` (row-major,
 /// `1..=BLOCK` rows of dimension `m`) into `out[..rows]`: the same category [`best`] gives for that input.
 ///
@@ -353,6 +380,12 @@ pub(crate) fn choice_of(w: &[f64], a: &[f64], denom: f64) -> f64 {
 /// zero: the same real numbers, which is all the certificate needs. `scratch` is only used for dimensions
 /// without an unrolled path.
 pub(crate) fn best_block(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>, out: &mut [usize; BLOCK]) {
+    debug_assert!(m >= 1 && !rows.is_empty() && rows.len().is_multiple_of(m) && rows.len() / m <= BLOCK);
+    debug_assert!(!c.weights.is_empty() && c.weights.len().is_multiple_of(2 * m));
+    // Every packed path writes the index into INDEX_BITS bits: more categories than that, the exact kernel.
+    if c.weights.len() / (2 * m) > 1 << INDEX_BITS {
+        return recompute(c, m, rows, 0, out);
+    }
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx512f") {
         // SAFETY: the CPU supports AVX-512F (checked just above).
@@ -377,25 +410,10 @@ unsafe fn best_block_avx2(
 ) {
     // Intrinsics for the unrolled dimensions: LLVM turns the portable top-two update into compare-and-blend
     // sequences instead of plain `minpd` / `maxpd`.
-    // SAFETY (all arms): AVX2 is enabled for this function.
-    let lanes = match m {
-        1 => unsafe { avx2::block_fixed::<1>(c, rows) },
-        2 => unsafe { avx2::block_fixed::<2>(c, rows) },
-        3 => unsafe { avx2::block_fixed::<3>(c, rows) },
-        4 => unsafe { avx2::block_fixed::<4>(c, rows) },
-        5 => unsafe { avx2::block_fixed::<5>(c, rows) },
-        6 => unsafe { avx2::block_fixed::<6>(c, rows) },
-        7 => unsafe { avx2::block_fixed::<7>(c, rows) },
-        8 => unsafe { avx2::block_fixed::<8>(c, rows) },
-        12 => unsafe { avx2::block_fixed::<12>(c, rows) },
-        _ => return best_block_impl(c, m, rows, scratch, out),
-    };
-    // SAFETY: AVX2 is enabled for this function.
-    let certain = unsafe { avx2::finish(&lanes, out) };
-    for (p, a) in rows.chunks_exact(m).enumerate() {
-        if certain & (1 << p) == 0 {
-            out[p] = best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
-        }
+    // SAFETY: AVX2 is enabled for this function (every `block_fixed` and `finish` needs only it).
+    unsafe {
+        let lanes = by_dimension!(m, avx2, c, rows, return best_block_impl(c, m, rows, scratch, out));
+        recompute(c, m, rows, avx2::finish(&lanes, out), out)
     }
 }
 
@@ -412,25 +430,10 @@ unsafe fn best_block_avx512(
     scratch: &mut Vec<f64>,
     out: &mut [usize; BLOCK],
 ) {
-    // SAFETY (all arms): AVX-512F is enabled for this function.
-    let lanes = match m {
-        1 => unsafe { avx512::block_fixed::<1>(c, rows) },
-        2 => unsafe { avx512::block_fixed::<2>(c, rows) },
-        3 => unsafe { avx512::block_fixed::<3>(c, rows) },
-        4 => unsafe { avx512::block_fixed::<4>(c, rows) },
-        5 => unsafe { avx512::block_fixed::<5>(c, rows) },
-        6 => unsafe { avx512::block_fixed::<6>(c, rows) },
-        7 => unsafe { avx512::block_fixed::<7>(c, rows) },
-        8 => unsafe { avx512::block_fixed::<8>(c, rows) },
-        12 => unsafe { avx512::block_fixed::<12>(c, rows) },
-        _ => return best_block_impl(c, m, rows, scratch, out),
-    };
-    // SAFETY: AVX-512F is enabled for this function.
-    let certain = unsafe { avx512::finish(&lanes, out) };
-    for (p, a) in rows.chunks_exact(m).enumerate() {
-        if certain & (1 << p) == 0 {
-            out[p] = best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
-        }
+    // SAFETY: AVX-512F is enabled for this function (every `block_fixed` and `finish` needs only it).
+    unsafe {
+        let lanes = by_dimension!(m, avx512, c, rows, return best_block_impl(c, m, rows, scratch, out));
+        recompute(c, m, rows, avx512::finish(&lanes, out), out)
     }
 }
 
@@ -712,29 +715,10 @@ pub(crate) fn best_block_baseline(
     best_block_impl(c, m, rows, scratch, out)
 }
 
+/// The portable pass for at most `2^INDEX_BITS` categories (the caller checks).
 #[inline(always)]
 fn best_block_impl(c: &Categories<'_>, m: usize, rows: &[f64], scratch: &mut Vec<f64>, out: &mut [usize; BLOCK]) {
-    debug_assert!(m >= 1 && !rows.is_empty() && rows.len().is_multiple_of(m) && rows.len() / m <= BLOCK);
-    debug_assert!(!c.weights.is_empty() && c.weights.len().is_multiple_of(2 * m));
-    let exact = |a: &[f64]| best(c.cols, c.stride, c.denom, c.recip, a).expect("at least one category").0;
-    if c.weights.len() / (2 * m) > 1 << INDEX_BITS {
-        for (p, a) in rows.chunks_exact(m).enumerate() {
-            out[p] = exact(a);
-        }
-        return;
-    }
-    let lanes = match m {
-        1 => block_fixed::<1>(c, rows),
-        2 => block_fixed::<2>(c, rows),
-        3 => block_fixed::<3>(c, rows),
-        4 => block_fixed::<4>(c, rows),
-        5 => block_fixed::<5>(c, rows),
-        6 => block_fixed::<6>(c, rows),
-        7 => block_fixed::<7>(c, rows),
-        8 => block_fixed::<8>(c, rows),
-        12 => block_fixed::<12>(c, rows),
-        _ => block_dyn(c, m, rows, scratch),
-    };
+    let lanes = by_dimension!(m, self, c, rows, block_dyn(c, m, rows, scratch));
     finish_block(c, m, rows, &lanes, out)
 }
 

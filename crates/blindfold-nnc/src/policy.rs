@@ -46,7 +46,7 @@ use crate::knowledge::{Knowledge, KnowledgeError};
 use crate::pattern::Pattern;
 use crate::selection::{self, Verdict};
 use blindfold_core::record::{PatternRecord, Provenance};
-use blindfold_core::{Axis, PoseIncrement, PrimitiveMotion, Sign, Wrench};
+use blindfold_core::{Axis, PoseIncrement, PrimitiveMotion, Wrench};
 use std::borrow::BorrowMut;
 use std::collections::HashMap;
 
@@ -416,17 +416,18 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
             // check) turns the way the moment felt in contact about its axis pushes: the PKB's
             // rotations answer a moment of their own sign, and a free-space reading after a lift
             // says nothing about which way to turn.
-            let (motion, category) = match motion.axis() {
-                a if !a.is_linear() && rank > 0 && p.turn_with_moment_nm > 0.0 && kb.is_pkb_category(category) => {
-                    let m = self.felt[a.index() - 3];
-                    if m.abs() >= p.turn_with_moment_nm && (m > 0.0) != (motion.sign() == Sign::Plus) {
-                        let o = motion.opposite();
-                        (o, ranking[o.index()].map_or(category, |(_, j)| j))
-                    } else {
-                        (motion, category)
-                    }
-                }
-                _ => (motion, category),
+            // (Against the motion's sign by at least the threshold: `m * sign <= -threshold`.)
+            let a = motion.axis();
+            let against = !a.is_linear()
+                && rank > 0
+                && p.turn_with_moment_nm > 0.0
+                && kb.is_pkb_category(category)
+                && self.felt[a.index() - 3] * motion.sign().factor() <= -p.turn_with_moment_nm;
+            let (motion, category) = if against {
+                let o = motion.opposite();
+                (o, ranking[o.index()].map_or(category, |(_, j)| j))
+            } else {
+                (motion, category)
             };
             // Never explore *into* a load: Z- in contact only as the network's own first choice
             // (pressing harder where the network said otherwise is how sensors and parts break).

@@ -12,8 +12,9 @@
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
 //! overshooting. It converges in two to four iterations on a benign step (the peg sliding down
 //! one wall); on the motions of recorded campaigns ([`crate::replay`]) half the sub-steps take 5
-//! or fewer and the mean is 17: near stick/slip and active-set changes (two-point contact, a rim
-//! riding over an edge) full steps are cut to a few percent by the line search. The tangent is
+//! or fewer and the mean is 16: near stick/slip and active-set changes (two-point contact, a rim
+//! riding over an edge) full steps are cut to a few percent by the line search, which gives a
+//! direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is
 //! the exact derivative (it agrees with finite differences to 1e-4), so the slow cases are the
 //! law's kinks, not a wrong Jacobian.
 //!
@@ -31,6 +32,16 @@ use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
 
 /// Lever length that weighs moments against forces in the residual norm, m.
 const MOMENT_SCALE_M: f64 = 0.01;
+
+/// Step halvings a line search tries before it gives the direction up: the shortest trial is
+/// 2^-19 of the Newton step, a few nanometres for the sub-millimetre steps here. Shorter trials
+/// (the solver used to go on to 2^-29) almost never pass, and when they do they move the peg by
+/// less than a tenth of a nanometre: that is a stalled solve, and giving up sends it on to its
+/// fallback (from the energy phase to the exact law; from the exact law to the two-phase solve,
+/// then to halving the sub-step) ten evaluations sooner. Measured on the replay workload
+/// (`blindfold sim bench`): 20 is fastest with the fewest unconverged sub-steps of 12-30
+/// (12: 112 unconverged sub-steps, residuals up to 5 N; 20: 30, 0.87 N; 30: 57, 1.63 N).
+const MAX_BACKTRACKS: usize = 20;
 
 /// The compliant holder and the peg's weight.
 #[derive(Debug, Clone, Copy)]
@@ -236,7 +247,7 @@ pub(crate) fn solve(
         let mut accepted = None;
         let merit0 = res.merit();
         lookahead = Matrix6::zeros();
-        for k in 0..30 {
+        for k in 0..MAX_BACKTRACKS {
             let trial = apply_twist(&pose, &step, alpha);
             // The full step's contacts are kept apart: their stiffness may become the lookahead.
             // A trial's tangent is only assembled if it is accepted.

@@ -5,7 +5,10 @@
 //!
 //! Tolerance: the equilibrium solver stops at a force residual of 1e-4 N (moments 1e-6 N m), so a
 //! change in how it iterates may move a reading by about that much; anything larger is a change
-//! of the physics, not of the computation.
+//! of the physics, or of where the solver splits a hard sub-step (friction is path-dependent, so
+//! a finer continuation lands elsewhere) or which of several frictional equilibria it reaches.
+//! Only a change of the second kind may rewrite the file, with every moved reading and its
+//! cause given in the file's header and in docs/EXPERIMENTS.md.
 
 use blindfold_sim::replay::{recorded, recorded_steps, replay};
 use blindfold_sim::{SimCell, SimConfig};

@@ -2,13 +2,13 @@
 
 use crate::config::{InvalidConfig, NoiseModel, SimConfig};
 use crate::contact::{BodyPose, Class, ContactModel, Memory, Sample};
-use crate::equilibrium::{Holder, Workspace, solve};
+use crate::equilibrium::{Holder, LastSubstep, Workspace, predicted_start, solve, solve_with_caps_fixed_point};
 use crate::hole::Hole;
 use crate::peg::{Peg, cross_section};
 use blindfold_core::{
     CellError, ContactState, ForceSensor, Geometry, GroundTruth, PoseIncrement, Robot, TrialSetup, Workcell, Wrench,
 };
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -118,7 +118,10 @@ pub struct SolverStats {
     pub iterations: u64,
     /// Sub-steps that were halved because Newton did not converge.
     pub bisections: u64,
-    /// Sub-steps accepted unconverged at the deepest halving (the best iterate is kept).
+    /// Sub-steps that reached the last resort at the deepest halving, the fixed point on the
+    /// friction caps.
+    pub fixed_point: u64,
+    /// Sub-steps accepted unconverged even so (the best iterate is kept).
     pub unconverged: u64,
     /// The largest force residual of those, N.
     pub worst_residual_n: f64,
@@ -173,6 +176,8 @@ pub struct SimCell {
     actual: BodyPose,
     /// Pose the holder pulls towards (commanded plus positioning errors), hole frame.
     target: BodyPose,
+    /// The last solved sub-step since the peg was placed: the solver's secant predictor.
+    last_substep: Option<LastSubstep>,
     /// Commanded pose as the robot believes it, world frame.
     commanded: BodyPose,
     /// World -> hole: p_h = rot * p_w + offset.
@@ -229,6 +234,7 @@ impl SimCell {
             workspace: Workspace::default(),
             actual: identity,
             target: identity,
+            last_substep: None,
             commanded: identity,
             rot: UnitQuaternion::identity(),
             offset: Vector3::zeros(),
@@ -313,6 +319,7 @@ impl SimCell {
     fn place(&mut self, pose: BodyPose) {
         self.actual = pose;
         self.target = pose;
+        self.last_substep = None;
         self.memory.clear();
         // Settle under gravity and any contact from there.
         self.advance_to(pose);
@@ -353,21 +360,30 @@ impl SimCell {
         let model = self.models[geometry_slot(self.geometry)].as_ref().expect("model built");
         let s = &self.config.solver;
         let prev = self.actual;
-        // Try the exact law straight away (a short Newton on the residual from the previous
-        // equilibrium); only if that fails, go through the robust energy phase first (the
-        // previous sub-step's friction caps held fixed, so every force is an energy gradient),
-        // then the exact law from there. See `equilibrium`.
+        // Try the exact law straight away (a short Newton on the residual, started where the
+        // last sub-step's motion predicts the peg: `predicted_start`); only if that fails, go
+        // through the robust energy phase first from the previous equilibrium (the previous
+        // sub-step's friction caps held fixed, so every force is an energy gradient), then the
+        // exact law from there. See `equilibrium`.
         let ws = &mut self.workspace;
         let (it, tol) = (s.max_iterations, s.tolerance_n);
-        let mut solved = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, true, it, tol, ws);
+        let dt = sub.t - self.target.t;
+        let dphi = (sub.q * self.target.q.inverse()).scaled_axis();
+        let command = Vector6::new(dt.x, dt.y, dt.z, dphi.x, dphi.y, dphi.z);
+        let start = predicted_start(&prev, self.last_substep.as_ref(), &command);
+        let mut solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
         self.stats.iterations += solved.iterations as u64;
         if !solved.converged {
             let loose = (10.0 * s.tolerance_n).max(1e-2);
             let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, it, loose, ws);
             self.stats.iterations += first.iterations as u64;
             let start = if first.converged { first.pose } else { prev };
-            solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
-            self.stats.iterations += solved.iterations as u64;
+            let second = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
+            self.stats.iterations += second.iterations as u64;
+            // Neither converged: go on with the closer of the two exact-law attempts.
+            if second.converged || second.residual_n <= solved.residual_n {
+                solved = second;
+            }
         }
         self.stats.substeps += 1;
         if !solved.converged {
@@ -379,9 +395,28 @@ impl SimCell {
                 self.substep(sub, depth + 1);
                 return;
             }
+            // Last resort: a fixed point on the friction caps (see `equilibrium`).
+            self.stats.fixed_point += 1;
+            let last = solve_with_caps_fixed_point(
+                model,
+                &self.holder,
+                &solved,
+                &sub,
+                &prev,
+                &self.memory,
+                &mut self.scratch,
+                it,
+                tol,
+                ws,
+            );
+            self.stats.iterations += last.iterations as u64;
+            solved = last;
+        }
+        if !solved.converged {
             self.stats.unconverged += 1;
             self.stats.worst_residual_n = self.stats.worst_residual_n.max(solved.residual_n);
         }
+        self.last_substep = Some(LastSubstep { from: prev, command });
         self.commit(solved.pose);
         self.target = sub;
     }

@@ -549,6 +549,27 @@ impl ContactModel {
         out
     }
 
+    /// Fills `out` with the friction state of `memory` but with each sample's friction cap set to
+    /// `mu` times its normal force at `pose` (0 for a sample not in contact there): the caps the
+    /// exact law would use at `pose`, held fixed for an energy solve
+    /// ([`crate::equilibrium::solve_with_caps_fixed_point`]).
+    pub fn caps_at(&self, pose: &BodyPose, prev: &BodyPose, memory: &Memory, out: &mut Memory) {
+        out.peg.clone_from(&memory.peg);
+        out.edge.clone_from(&memory.edge);
+        out.peg_cap.clear();
+        out.peg_cap.resize(memory.peg_cap.len(), 0.0);
+        out.edge_cap.clear();
+        out.edge_cap.resize(memory.edge_cap.len(), 0.0);
+        let mu = self.mu;
+        self.for_each(pose, prev, memory, true, |s| {
+            if s.edge {
+                out.edge_cap[s.index] = mu * s.f_n;
+            } else {
+                out.peg_cap[s.index] = mu * s.f_n;
+            }
+        });
+    }
+
     /// Writes into `next` the friction state of the converged `pose` (sliding anchors are dragged,
     /// lost contacts forget theirs) and calls `visit` for each contact. `next` is a second buffer
     /// the caller swaps in, so the hot path does not allocate.

@@ -4,27 +4,29 @@
 //! `K (x_c - x)` (acting at the compliance centre), the contact wrench `W_c(x)` and the peg's weight
 //! balance: `K (x_c - x) + W_c(x) + W_g = 0`, written about the peg tip.
 //!
-//! Each sub-step is solved by damped Newton from the previous equilibrium (a warm start) with the
-//! consistent tangent: the holder's stiffness (with the geometric term of its turning lever) plus
+//! Each sub-step is solved by damped Newton, started from the previous equilibrium moved on as
+//! the last sub-step moved it when the command repeats (a secant predictor, `predicted_start`;
+//! otherwise from the previous equilibrium itself), with the consistent tangent: the holder's stiffness (with the geometric term of its turning lever) plus
 //! each contact's `G^T K_i G`, `K_i` the exact derivative of the penalty-and-friction law (the
 //! spring for a sticking sample; for a sliding one the normal spring, the friction cap's growth
 //! with it and the turning of the slip direction). Sliding makes it non-symmetric: LU.
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
 //! overshooting. It converges in two to four iterations on a benign step (the peg sliding down
-//! one wall); on the motions of recorded campaigns ([`crate::replay`]) half the sub-steps take 5
-//! or fewer and the mean is 16: near stick/slip and active-set changes (two-point contact, a rim
-//! riding over an edge) full steps are cut to a few percent by the line search, which gives a
-//! direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is
-//! the exact derivative (it agrees with finite differences to 1e-4), so the slow cases are the
-//! law's kinks, not a wrong Jacobian.
+//! one wall); on the motions of recorded campaigns ([`crate::replay`]) the mean is 11: near
+//! stick/slip and active-set changes (two-point contact, a rim riding over an edge, a face or the
+//! edge ring reached within one step) full steps are cut to a few percent by the line search,
+//! which gives a direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is the exact
+//! derivative (it agrees with central finite differences to about 1e-4 except where a sample sits
+//! on a kink), so the slow cases are the law's kinks, not a wrong Jacobian.
 //!
 //! When it does not, the sub-step is solved again in two phases: first with every friction cap
 //! held at the previous sub-step's value, where each force is an energy gradient, the tangent is
 //! symmetric positive definite and an Armijo line search on the energy cannot fail (a contact that
 //! a rejected full step ran into is added to the next tangent, so Newton stops crawling towards
 //! it); then the exact law from there. A sub-step that still fails is halved, up to six times
-//! (continuation); as a last resort the best iterate is kept and counted in
-//! [`SolverStats::unconverged`](crate::SolverStats). Deterministic throughout: no randomness,
+//! (continuation); at the deepest halving a fixed point on the friction caps takes over
+//! (`solve_with_caps_fixed_point`), and only if that fails too is the best iterate kept and
+//! counted in [`SolverStats::unconverged`](crate::SolverStats). Deterministic throughout: no randomness,
 //! fixed iteration order, so the same inputs give bit-identical results.
 
 use crate::contact::{Active, BodyPose, ContactModel, Memory, add_point_stiffness, skew};
@@ -174,6 +176,97 @@ pub(crate) fn apply_twist(pose: &BodyPose, twist: &Vector6<f64>, alpha: f64) -> 
     BodyPose { t: pose.t + dt, q }
 }
 
+/// Passes of [`solve_with_caps_fixed_point`]: on the replay workload the sub-steps that reach it
+/// converge within four.
+const CAP_FIXED_POINT_PASSES: usize = 30;
+
+/// The last resort for a sub-step that the exact law's Newton did not solve even at the deepest
+/// halving: a fixed point on the friction caps. Each pass holds every cap at `mu` times the
+/// normal force of the current iterate and minimises the energy with those caps (a symmetric
+/// positive definite Newton whose Armijo line search cannot fail), then takes one exact-law step
+/// from there; the exact law holds where the caps stop changing. Slow (each pass is a whole energy
+/// solve) but it needs no derivative of the cap, whose kinks are what stall the exact Newton:
+/// it is only reached by a few sub-steps in ten thousand. Returns the best of `best` and its
+/// exact-law iterates; `caps` is scratch space.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn solve_with_caps_fixed_point(
+    model: &ContactModel,
+    holder: &Holder,
+    best: &Solved,
+    cmd: &BodyPose,
+    prev: &BodyPose,
+    memory: &Memory,
+    caps: &mut Memory,
+    max_iterations: usize,
+    tolerance_n: f64,
+    ws: &mut Workspace,
+) -> Solved {
+    let mut best = *best;
+    let mut iterations = 0;
+    let mut x = best.pose;
+    for _ in 0..CAP_FIXED_POINT_PASSES {
+        model.caps_at(&x, prev, memory, caps);
+        // Half the tolerance, so that the caps' change, not the inner solve, is what is left.
+        let held = solve(model, holder, &x, cmd, prev, caps, false, max_iterations, 0.5 * tolerance_n, ws);
+        x = held.pose;
+        let exact = solve(model, holder, &x, cmd, prev, memory, true, 1, tolerance_n, ws);
+        iterations += held.iterations + exact.iterations;
+        if exact.converged || exact.residual_n < best.residual_n {
+            best = exact;
+        }
+        if best.converged {
+            break;
+        }
+    }
+    Solved { iterations, ..best }
+}
+
+/// A solved sub-step, remembered for the next one's starting guess ([`predicted_start`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LastSubstep {
+    /// The equilibrium it started from.
+    pub from: BodyPose,
+    /// Its command: the holder target's twist (translation m, rotation about the tip rad).
+    pub command: Vector6<f64>,
+}
+
+/// How far from parallel (relative to its length) a command may be from the last one for the
+/// secant predictor: exact up to rounding.
+const PARALLEL_TOLERANCE: f64 = 1e-9;
+
+/// Where Newton starts the sub-step commanded by `command` from the equilibrium `prev`: a secant
+/// predictor. When the command is the last sub-step's, or a fraction of it (the second half of a
+/// halved sub-step, the next sub-step of a repeated motion), the peg is assumed to move again as it
+/// just did, scaled by that fraction; otherwise it starts where it is.
+///
+/// Why it matters: at `prev` every sliding contact sits exactly on its friction cone (its anchor
+/// was dragged there when the sub-step was committed), the kink of the friction law, so the
+/// first tangent is the sticking one (the tangential penalty spring, 500 times the holder's
+/// stiffness) and the first steps are cut to micrometres; from the predicted pose the contacts
+/// that keep sliding start inside their sliding branch. It changes only where the iteration
+/// starts: every sub-step still ends at the same tolerance on the same law, and the friction
+/// memory still comes from `prev`. On the replay workload it takes the mean Newton iterations per
+/// sub-step from 16.3 to 11.4 and the sub-steps accepted unconverged from 30 to 3 (see
+/// docs/EXPERIMENTS.md, simulator speed).
+pub(crate) fn predicted_start(prev: &BodyPose, last: Option<&LastSubstep>, command: &Vector6<f64>) -> BodyPose {
+    let Some(last) = last else { return *prev };
+    let last_norm2 = last.command.norm_squared();
+    if last_norm2 == 0.0 {
+        return *prev;
+    }
+    let fraction = last.command.dot(command) / last_norm2;
+    if fraction.is_nan()
+        || fraction <= 0.0
+        || (command - last.command * fraction).norm() > PARALLEL_TOLERANCE * command.norm()
+    {
+        return *prev;
+    }
+    let turn = (prev.q * last.from.q.inverse()).scaled_axis() * fraction;
+    let mut q = UnitQuaternion::from_scaled_axis(turn) * prev.q;
+    q.renormalize();
+    BodyPose { t: prev.t + (prev.t - last.from.t) * fraction, q }
+}
+
 /// Buffers of active contacts the solver reuses from one call to the next (no allocation on the
 /// hot path once they have grown).
 #[derive(Debug, Default)]
@@ -296,4 +389,52 @@ pub(crate) fn solve(
     }
     let converged = res.converged(tolerance_n);
     Solved { pose, converged, iterations: max_iterations, residual_n: res.force.norm() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pose(t: [f64; 3], turn: [f64; 3]) -> BodyPose {
+        BodyPose { t: Vector3::from(t), q: UnitQuaternion::from_scaled_axis(Vector3::from(turn)) }
+    }
+
+    fn command(c: [f64; 6]) -> Vector6<f64> {
+        Vector6::from_column_slice(&c)
+    }
+
+    #[test]
+    fn the_predictor_repeats_the_last_motion_scaled_to_a_parallel_command() {
+        let from = pose([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]);
+        let prev = pose([1e-5, 0.0, -2e-4], [0.0, 0.0, 2e-3]);
+        let last = LastSubstep { from, command: command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]) };
+        // The same command: the peg is predicted to move again as it just did.
+        let same = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]));
+        assert!((same.t - Vector3::new(2e-5, 0.0, -4e-4)).norm() < 1e-15);
+        assert!((same.q.scaled_axis() - Vector3::new(0.0, 0.0, 4e-3)).norm() < 1e-12);
+        // Half of it (a halved sub-step): half the motion.
+        let half = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -1.25e-4, 0.0, 0.0, 0.0]));
+        assert!((half.t - Vector3::new(1.5e-5, 0.0, -3e-4)).norm() < 1e-15);
+        assert!((half.q.scaled_axis() - Vector3::new(0.0, 0.0, 3e-3)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_predictor_starts_where_the_peg_is_otherwise() {
+        let from = pose([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]);
+        let prev = pose([1e-5, 0.0, -2e-4], [0.0, 0.0, 2e-3]);
+        let down = command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]);
+        let last = LastSubstep { from, command: down };
+        for other in [
+            command([2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]),   // another direction
+            command([0.0, 0.0, 2.5e-4, 0.0, 0.0, 0.0]),   // the reverse
+            command([1e-9, 0.0, -2.5e-4, 0.0, 0.0, 0.0]), // nearly, not exactly, parallel
+            command([0.0, 0.0, 0.0, 0.0, 0.0, 4.4e-3]),   // a rotation after a translation
+            command([0.0; 6]),                            // no motion (settling)
+        ] {
+            assert_eq!(predicted_start(&prev, Some(&last), &other), prev, "{other:?}");
+        }
+        assert_eq!(predicted_start(&prev, None, &down), prev, "no history after the peg is placed");
+        let still = LastSubstep { from, command: command([0.0; 6]) };
+        assert_eq!(predicted_start(&prev, Some(&still), &down), prev);
+    }
 }

@@ -49,13 +49,12 @@
 //!
 //! What campaigns pay is measured by [`replay`] (`benches/replay.rs`, `blindfold sim bench`):
 //! the motions of recorded Table 1 and random campaigns replayed through the cell. There a motion
-//! costs about 0.2 ms on average (about 4,900 motions per second on one core of a 2-core Xeon,
-//! `blindfold sim bench --passes 3`; median 47 us), dominated by the one-point contact steps,
+//! costs about 0.11 ms on average (about 9,000 motions per second on one core of a 2-core Xeon,
+//! `blindfold sim bench --passes 3`; median 19 us), dominated by the one-point contact steps,
 //! because the controller drives the peg into states where the equilibrium is hard: on the
-//! recorded set a sub-step takes 16 Newton iterations on average (half of them 5 or fewer), a
-//! motion about 150 contact evaluations (about 1.3 us each), and most of those are spent in
-//! sub-steps whose first exact-law attempt fails and that go through the fallback or are halved
-//! (see [`equilibrium`]).
+//! recorded set a sub-step takes 11 Newton iterations on average and a motion about 85 contact
+//! evaluations (about 1.3 us each); the expensive sub-steps are those whose first exact-law
+//! attempt fails and that go through the fallback or are halved (see [`equilibrium`]).
 //!
 //! An evaluation is kept cheap by the analytic distance fields and by broad phases that skip,
 //! without computing a distance, levels of samples above the block or clear of the wall, and

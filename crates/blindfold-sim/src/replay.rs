@@ -254,6 +254,7 @@ pub fn bench(config: &SimConfig, sequences: &[Sequence], passes: usize) -> Resul
                 substeps: after.substeps - before.substeps,
                 iterations: after.iterations - before.iterations,
                 bisections: after.bisections - before.bisections,
+                fixed_point: after.fixed_point - before.fixed_point,
                 unconverged: after.unconverged - before.unconverged,
                 worst_residual_n: after.worst_residual_n,
             };

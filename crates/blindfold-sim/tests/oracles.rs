@@ -235,6 +235,31 @@ fn same_seed_same_run_and_noise_differs_by_seed() {
 }
 
 #[test]
+fn a_trial_runs_the_same_in_a_fresh_cell_and_after_another_trial() {
+    // The cell carries state from one motion to the next (friction anchors, the solver's last
+    // sub-step for its starting guess); a new trial must start from none of it.
+    let trial = |seed| TrialSetup { geometry: Geometry::Square, dx_m: -0.8e-3, dy_m: -0.4e-3, drz_rad: 0.0, seed };
+    let motions = [PrimitiveMotion::ZMinus; 10].into_iter().chain([PrimitiveMotion::XPlus, PrimitiveMotion::XPlus]);
+    let run = |c: &mut SimCell| {
+        c.begin_trial(&trial(3)).unwrap();
+        let mut out = Vec::new();
+        for m in motions.clone() {
+            c.move_relative(&m.increment(&steps())).unwrap();
+            out.push(c.read_wrench().map(|w| w.components()).unwrap_or([f64::NAN; 6]));
+        }
+        format!("{out:?}{:?}", c.actual_pose())
+    };
+    let fresh = run(&mut SimCell::new(SimConfig::default()).unwrap());
+    let mut used = SimCell::new(SimConfig::default()).unwrap();
+    used.begin_trial(&trial(9)).unwrap();
+    for _ in 0..9 {
+        used.move_relative(&PrimitiveMotion::ZMinus.increment(&steps())).unwrap();
+    }
+    used.move_relative(&PrimitiveMotion::XPlus.increment(&steps())).unwrap();
+    assert_eq!(run(&mut used), fresh);
+}
+
+#[test]
 fn saturation_is_an_error_never_a_clipped_value() {
     // 5 mm off: the rim lands on the flat top face beyond the 4 mm chamfer. Pushing on down
     // loads fz past 66.7 N within a few 0.5 mm steps (40 kN/m axially).

@@ -181,10 +181,11 @@ fn bench(a: BenchArgs) -> anyhow::Result<()> {
     }
     let st = &r.solver;
     println!(
-        "  solver per pass: {} sub-steps, {:.1} Newton iterations each, {} halved, {} accepted unconverged (worst residual {:.2} N)",
+        "  solver per pass: {} sub-steps, {:.1} Newton iterations each, {} halved, {} by the friction-cap fixed point, {} accepted unconverged (worst residual {:.2} N)",
         st.substeps,
         st.iterations as f64 / st.substeps.max(1) as f64,
         st.bisections,
+        st.fixed_point,
         st.unconverged,
         st.worst_residual_n
     );

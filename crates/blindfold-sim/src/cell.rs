@@ -378,12 +378,8 @@ impl SimCell {
             let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, it, loose, ws);
             self.stats.iterations += first.iterations as u64;
             let start = if first.converged { first.pose } else { prev };
-            let second = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
-            self.stats.iterations += second.iterations as u64;
-            // Neither converged: go on with the closer of the two exact-law attempts.
-            if second.converged || second.residual_n <= solved.residual_n {
-                solved = second;
-            }
+            solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
+            self.stats.iterations += solved.iterations as u64;
         }
         self.stats.substeps += 1;
         if !solved.converged {

@@ -2,13 +2,15 @@
 
 use crate::config::{InvalidConfig, NoiseModel, SimConfig};
 use crate::contact::{BodyPose, Class, ContactModel, Memory, Sample};
-use crate::equilibrium::{Holder, LastSubstep, Workspace, predicted_start, solve, solve_with_caps_fixed_point};
+use crate::equilibrium::{
+    Holder, LastSubstep, Workspace, predicted_start, solve, solve_with_caps_fixed_point, twist_between,
+};
 use crate::hole::Hole;
 use crate::peg::{Peg, cross_section};
 use blindfold_core::{
     CellError, ContactState, ForceSensor, Geometry, GroundTruth, PoseIncrement, Robot, TrialSetup, Workcell, Wrench,
 };
-use nalgebra::{UnitQuaternion, Vector3, Vector6};
+use nalgebra::{UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -367,9 +369,7 @@ impl SimCell {
         // exact law from there. See `equilibrium`.
         let ws = &mut self.workspace;
         let (it, tol) = (s.max_iterations, s.tolerance_n);
-        let dt = sub.t - self.target.t;
-        let dphi = (sub.q * self.target.q.inverse()).scaled_axis();
-        let command = Vector6::new(dt.x, dt.y, dt.z, dphi.x, dphi.y, dphi.z);
+        let command = twist_between(&self.target, &sub);
         let start = predicted_start(&prev, self.last_substep.as_ref(), &command);
         let mut solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
         self.stats.iterations += solved.iterations as u64;

@@ -6,10 +6,11 @@
 //!
 //! Each sub-step is solved by damped Newton, started from the previous equilibrium moved on as
 //! the last sub-step moved it when the command repeats (a secant predictor, `predicted_start`;
-//! otherwise from the previous equilibrium itself), with the consistent tangent: the holder's stiffness (with the geometric term of its turning lever) plus
-//! each contact's `G^T K_i G`, `K_i` the exact derivative of the penalty-and-friction law (the
-//! spring for a sticking sample; for a sliding one the normal spring, the friction cap's growth
-//! with it and the turning of the slip direction). Sliding makes it non-symmetric: LU.
+//! otherwise from the previous equilibrium itself), with the consistent tangent: the holder's
+//! stiffness (with the geometric term of its turning lever) plus each contact's `G^T K_i G`,
+//! `K_i` the exact derivative of the penalty-and-friction law (the spring for a sticking sample;
+//! for a sliding one the normal spring, the friction cap's growth with it and the turning of the
+//! slip direction). Sliding makes it non-symmetric: LU.
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
 //! overshooting. It converges in two to four iterations on a benign step (the peg sliding down
 //! one wall); on the motions of recorded campaigns ([`crate::replay`]) the mean is 11: near
@@ -26,8 +27,8 @@
 //! it); then the exact law from there. A sub-step that still fails is halved, up to six times
 //! (continuation); at the deepest halving a fixed point on the friction caps takes over
 //! (`solve_with_caps_fixed_point`), and only if that fails too is the best iterate kept and
-//! counted in [`SolverStats::unconverged`](crate::SolverStats). Deterministic throughout: no randomness,
-//! fixed iteration order, so the same inputs give bit-identical results.
+//! counted in [`SolverStats::unconverged`](crate::SolverStats). Deterministic throughout: no
+//! randomness, fixed iteration order, so the same inputs give bit-identical results.
 
 use crate::contact::{Active, BodyPose, ContactModel, Memory, add_point_stiffness, skew};
 use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
@@ -177,7 +178,8 @@ pub(crate) fn apply_twist(pose: &BodyPose, twist: &Vector6<f64>, alpha: f64) -> 
 }
 
 /// Passes of [`solve_with_caps_fixed_point`]: on the replay workload the sub-steps that reach it
-/// converge within four.
+/// converge within 8 (within 9 at other sampling densities, where a few do not in 30 and are
+/// counted unconverged).
 const CAP_FIXED_POINT_PASSES: usize = 30;
 
 /// The last resort for a sub-step that the exact law's Newton did not solve even at the deepest
@@ -261,10 +263,15 @@ pub(crate) fn predicted_start(prev: &BodyPose, last: Option<&LastSubstep>, comma
     {
         return *prev;
     }
-    let turn = (prev.q * last.from.q.inverse()).scaled_axis() * fraction;
-    let mut q = UnitQuaternion::from_scaled_axis(turn) * prev.q;
-    q.renormalize();
-    BodyPose { t: prev.t + (prev.t - last.from.t) * fraction, q }
+    apply_twist(prev, &twist_between(&last.from, prev), fraction)
+}
+
+/// The twist `(dt, dphi)` that takes `from` to `to` (world frame, rotation about the tip): the
+/// inverse of [`apply_twist`] with `alpha = 1`.
+pub(crate) fn twist_between(from: &BodyPose, to: &BodyPose) -> Vector6<f64> {
+    let dt = to.t - from.t;
+    let dphi = (to.q * from.q.inverse()).scaled_axis();
+    Vector6::new(dt.x, dt.y, dt.z, dphi.x, dphi.y, dphi.z)
 }
 
 /// Buffers of active contacts the solver reuses from one call to the next (no allocation on the

@@ -118,6 +118,9 @@ pub struct SolverStats {
     pub substeps: u64,
     /// Newton iterations.
     pub iterations: u64,
+    /// Contact evaluations (each Newton iterate and each line-search trial is one): the solver's
+    /// cost in a unit that, unlike time, does not vary from run to run.
+    pub evaluations: u64,
     /// Sub-steps that were halved because Newton did not converge.
     pub bisections: u64,
     /// Sub-steps that reached the last resort at the deepest halving, the fixed point on the
@@ -309,7 +312,7 @@ impl SimCell {
 
     /// Solver counters (diagnostics).
     pub fn solver_stats(&self) -> SolverStats {
-        self.stats
+        SolverStats { evaluations: self.workspace.evaluations, ..self.stats }
     }
 
     /// Net Z- steps of `linear_step_m` to the target depth: see [`SimConfig::steps_to_target`].

@@ -12,8 +12,11 @@
 //! for a sliding one the normal spring, the friction cap's growth with it and the turning of the
 //! slip direction). Sliding makes it non-symmetric: LU.
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
-//! overshooting. It converges in two to four iterations on a benign step (the peg sliding down
-//! one wall); on the motions of recorded campaigns ([`crate::replay`]) the mean is 11: near
+//! overshooting; it is nonmonotone (a trial must beat a weighted mean of the recent merits, not
+//! the current one: see `Reference`), so a full step across a stick/slip change that raises the
+//! residual for one iteration is not cut. It converges in two to four iterations on a benign step
+//! (the peg sliding down one wall); on the motions of recorded campaigns ([`crate::replay`]) the
+//! mean is 10: near
 //! stick/slip and active-set changes (two-point contact, a rim riding over an edge, a face or the
 //! edge ring reached within one step) full steps are cut to a few percent by the line search,
 //! which gives a direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is the exact
@@ -45,6 +48,59 @@ const MOMENT_SCALE_M: f64 = 0.01;
 /// (`blindfold sim bench`): 20 is fastest with the fewest unconverged sub-steps of 12-30
 /// (12: 112 unconverged sub-steps, residuals up to 5 N; 20: 30, 0.87 N; 30: 57, 1.63 N).
 const MAX_BACKTRACKS: usize = 20;
+
+/// The weight of the past in the exact-law line search's nonmonotone reference ([`Reference`]):
+/// 0 is the plain monotone search. Measured on the replay workload by contact evaluations per
+/// motion (`blindfold sim bench --density 0.5,2,4`, at x1 / x0.5 / x2 / x4 the sampling density):
+/// 0 (monotone) 84 / 107 / 115 / 174; 0.1: 69 / 60 / 94 / 132; 0.2: 57 / 54 / 77 / 104; 0.3: 57 /
+/// 47 / 72 / 96; 0.4: 55 / 44 / 70 / 90 with more sub-steps halved; 0.5: 59 / 46 / 74 / 95 with
+/// 144 halved at x1 (75 at 0.2). Against the replay with sub-steps ten times shorter (a nearly
+/// continuous path) the readings' mean error grows with the weight, 0.0156 N monotone, 0.0158 N at
+/// 0.2, 0.0160 N at 0.3 (median and p99 unchanged): a larger weight accepts steps that land in
+/// another of the frictional equilibria a little more often. 0.2 takes the whole speed-up at the
+/// default density for the least of that.
+const NONMONOTONE_ETA: f64 = 0.2;
+
+/// The acceptance reference of a nonmonotone line search (Zhang & Hager, SIAM J. Optim. 14(4),
+/// 2004): a weighted mean of the merits of the iterates so far, `C_k = (eta Q_{k-1} C_{k-1} +
+/// f_k) / Q_k` with `Q_k = eta Q_{k-1} + 1`, never below the current merit. A trial step is
+/// accepted when it decreases the merit sufficiently against `C_k` instead of against the
+/// current merit alone.
+///
+/// Why: the residual of the exact friction law is only piecewise smooth; where contacts change
+/// between sticking and sliding the full Newton step (the one that converges fast) often raises
+/// the residual norm for one iteration before it falls, and the monotone search cut such steps to
+/// a few percent, crawling until the iteration budget ran out and the sub-step went to its
+/// fallback or was halved. Allowing a bounded increase against the recent mean keeps most of those
+/// full steps; every sub-step still ends only at the same residual tolerance, so this changes the
+/// path of the iteration, not the law it solves.
+#[derive(Debug, Clone, Copy)]
+struct Reference {
+    eta: f64,
+    /// `C_k`; meaningless while `q` is 0.
+    c: f64,
+    /// `Q_k`; 0 before the first merit.
+    q: f64,
+}
+
+impl Reference {
+    fn new(eta: f64) -> Self {
+        Reference { eta, c: 0.0, q: 0.0 }
+    }
+
+    /// Takes the merit of the current iterate; returns the reference its trial steps must beat.
+    fn update(&mut self, merit: f64) -> f64 {
+        if self.q == 0.0 {
+            self.c = merit;
+            self.q = 1.0;
+        } else {
+            let q = self.eta * self.q + 1.0;
+            self.c = (self.eta * self.q * self.c + merit) / q;
+            self.q = q;
+        }
+        self.c.max(merit)
+    }
+}
 
 /// The compliant holder and the peg's weight.
 #[derive(Debug, Clone, Copy)]
@@ -284,6 +340,8 @@ pub(crate) struct Workspace {
     full: Vec<Active>,
     /// At a shortened line-search trial.
     trial: Vec<Active>,
+    /// Contact evaluations so far ([`crate::SolverStats::evaluations`]).
+    pub evaluations: u64,
 }
 
 /// Outcome of one sub-step solve.
@@ -315,6 +373,7 @@ pub(crate) fn solve(
 ) -> Solved {
     let mut pose = *start;
     let mut res = residual_with_tangent(model, holder, &pose, cmd, prev, memory, implicit, &mut ws.current);
+    ws.evaluations += 1;
     // Contact stiffness met by a rejected full step: added to the next tangent so Newton sees a
     // contact that its step would activate (a stiff penalty spring it does not yet touch), instead
     // of proposing the same overlong step again and crawling towards the contact.
@@ -323,6 +382,9 @@ pub(crate) fn solve(
     // only consistent with its forces to first order, so once the energy stops decreasing the
     // solver switches, for good, to decreasing the residual norm (one merit per phase: no cycles).
     let mut by_energy = !implicit;
+    // The merit phase's nonmonotone reference (the energy phase's Armijo test stays monotone: its
+    // descent is what makes it the robust fallback).
+    let mut merit_ref = Reference::new(NONMONOTONE_ETA);
     for it in 0..max_iterations {
         if res.converged(tolerance_n) {
             return Solved { pose, converged: true, iterations: it, residual_n: res.force.norm() };
@@ -346,6 +408,7 @@ pub(crate) fn solve(
         let mut alpha = 1.0;
         let mut accepted = None;
         let merit0 = res.merit();
+        let reference = if by_energy { merit0 } else { merit_ref.update(merit0) };
         lookahead = Matrix6::zeros();
         for k in 0..MAX_BACKTRACKS {
             let trial = apply_twist(&pose, &step, alpha);
@@ -353,10 +416,11 @@ pub(crate) fn solve(
             // A trial's tangent is only assembled if it is accepted.
             let actives = if k == 0 { &mut ws.full } else { &mut ws.trial };
             let mut r = residual(model, holder, &trial, cmd, prev, memory, implicit, actives);
+            ws.evaluations += 1;
             let ok = if by_energy {
                 r.energy_j <= res.energy_j + 1e-4 * alpha * slope.min(0.0)
             } else {
-                r.merit() < (1.0 - 1e-4 * alpha) * merit0
+                r.merit() < (1.0 - 1e-4 * alpha) * reference
             };
             if r.energy_j.is_finite() && ok {
                 r.add_tangent(holder, &model.stiffness(actives, implicit));
@@ -408,6 +472,21 @@ mod tests {
 
     fn command(c: [f64; 6]) -> Vector6<f64> {
         Vector6::from_column_slice(&c)
+    }
+
+    #[test]
+    fn the_nonmonotone_reference_is_a_weighted_mean_of_the_merits_never_below_the_current_one() {
+        // Monotone (eta = 0): the current merit.
+        let mut plain = Reference::new(0.0);
+        assert_eq!([4.0, 1.0, 2.0].map(|m| plain.update(m)), [4.0, 1.0, 2.0]);
+        // eta = 0.2: C_1 = 4; Q_2 = 1.2, C_2 = (0.2 * 4 + 1) / 1.2 = 1.5; Q_3 = 1.24,
+        // C_3 = (0.2 * 1.2 * 1.5 + 0.5) / 1.24 = 0.693...
+        let mut r = Reference::new(0.2);
+        assert_eq!(r.update(4.0), 4.0);
+        assert!((r.update(1.0) - 1.5).abs() < 1e-15);
+        assert!((r.update(0.5) - 0.86 / 1.24).abs() < 1e-15);
+        // A merit above the mean is its own reference: no step may be accepted uphill of it.
+        assert_eq!(r.update(3.0), 3.0);
     }
 
     #[test]

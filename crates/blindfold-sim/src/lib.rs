@@ -49,11 +49,11 @@
 //!
 //! What campaigns pay is measured by [`replay`] (`benches/replay.rs`, `blindfold sim bench`):
 //! the motions of recorded Table 1 and random campaigns replayed through the cell. There a motion
-//! costs about 0.11 ms on average (about 9,000 motions per second on one core of a 2-core Xeon,
-//! `blindfold sim bench --passes 3`; median 19 us), dominated by the one-point contact steps,
+//! costs about 0.08 ms on average (about 12,000 motions per second on one core of a 2-core Xeon,
+//! `blindfold sim bench --passes 3`; median 18 us), dominated by the one-point contact steps,
 //! because the controller drives the peg into states where the equilibrium is hard: on the
-//! recorded set a sub-step takes 11 Newton iterations on average and a motion about 85 contact
-//! evaluations (about 1.3 us each); the expensive sub-steps are those whose first exact-law
+//! recorded set a sub-step takes 10 Newton iterations on average and a motion about 57 contact
+//! evaluations (about 1.4 us each); the expensive sub-steps are those whose first exact-law
 //! attempt fails and that go through the fallback or are halved (see [`equilibrium`]).
 //!
 //! An evaluation is kept cheap by the analytic distance fields and by broad phases that skip,

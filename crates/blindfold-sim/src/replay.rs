@@ -253,6 +253,7 @@ pub fn bench(config: &SimConfig, sequences: &[Sequence], passes: usize) -> Resul
             solver = SolverStats {
                 substeps: after.substeps - before.substeps,
                 iterations: after.iterations - before.iterations,
+                evaluations: after.evaluations - before.evaluations,
                 bisections: after.bisections - before.bisections,
                 fixed_point: after.fixed_point - before.fixed_point,
                 unconverged: after.unconverged - before.unconverged,

@@ -181,9 +181,10 @@ fn bench(a: BenchArgs) -> anyhow::Result<()> {
     }
     let st = &r.solver;
     println!(
-        "  solver per pass: {} sub-steps, {:.1} Newton iterations each, {} halved, {} by the friction-cap fixed point, {} accepted unconverged (worst residual {:.2} N)",
+        "  solver per pass: {} sub-steps, {:.1} Newton iterations each, {:.1} contact evaluations per motion, {} halved, {} by the friction-cap fixed point, {} accepted unconverged (worst residual {:.2} N)",
         st.substeps,
         st.iterations as f64 / st.substeps.max(1) as f64,
+        st.evaluations as f64 / r.motions.max(1) as f64,
         st.bisections,
         st.fixed_point,
         st.unconverged,
@@ -196,8 +197,12 @@ fn bench(a: BenchArgs) -> anyhow::Result<()> {
         let samples = peg.points.len() + config.sampling.edge_points;
         let r = replay::bench(&config, &sequences, a.passes)?;
         println!(
-            "  density x{factor}: {samples} samples (circular peg), {:.0} motions/s, per motion p50 {:.1} us",
-            r.motions_per_s, r.p50_us
+            "  density x{factor}: {samples} samples (circular peg), {:.0} motions/s, per motion p50 {:.1} us, {:.1} contact evaluations per motion, {} halved, {} unconverged",
+            r.motions_per_s,
+            r.p50_us,
+            r.solver.evaluations as f64 / r.motions.max(1) as f64,
+            r.solver.bisections,
+            r.solver.unconverged
         );
     }
     Ok(())

@@ -55,7 +55,7 @@ const MAX_BACKTRACKS: usize = 20;
 /// 0 (monotone) 84 / 107 / 115 / 174; 0.1: 69 / 60 / 94 / 132; 0.2: 57 / 54 / 77 / 104; 0.3: 57 /
 /// 47 / 72 / 96; 0.4: 55 / 44 / 70 / 90 with more sub-steps halved; 0.5: 59 / 46 / 74 / 95 with
 /// 144 halved at x1 (75 at 0.2). Against the replay with sub-steps ten times shorter (a nearly
-/// continuous path) the readings' mean error grows with the weight, 0.0156 N monotone, 0.0158 N at
+/// continuous path) the readings' mean error grows with the weight, 0.0155 N monotone, 0.0158 N at
 /// 0.2, 0.0160 N at 0.3 (median and p99 unchanged): a larger weight accepts steps that land in
 /// another of the frictional equilibria a little more often. 0.2 takes the whole speed-up at the
 /// default density for the least of that.

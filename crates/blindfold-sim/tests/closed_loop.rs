@@ -68,4 +68,8 @@ fn table1_offsets_are_recoverable_by_a_force_guided_controller() {
     // Every sub-step of a campaign reaches equilibrium to well below the sensor noise (0.03 N);
     // the few that stop short of the 1e-4 N tolerance stall at the stick/slip kink of one sample.
     assert!(stats.worst_residual_n < 3e-3, "{stats:?}");
+    // The cost counters agree with each other: every Newton iteration makes at least one
+    // contact evaluation (its line search's first trial), and each solve one more at its start.
+    assert!(stats.substeps > 0 && stats.iterations > 0, "{stats:?}");
+    assert!(stats.evaluations >= stats.iterations + stats.substeps, "{stats:?}");
 }

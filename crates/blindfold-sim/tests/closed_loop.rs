@@ -5,7 +5,9 @@
 //! load is small, or Z+ when the axial load is large.
 
 use blindfold_core::paper::TABLE1;
-use blindfold_core::{CellError, ContactState, ForceSensor, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell};
+use blindfold_core::{
+    CellError, ContactState, ForceSensor, PoseIncrement, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell,
+};
 use blindfold_sim::{SimCell, SimConfig};
 
 #[test]
@@ -72,4 +74,40 @@ fn table1_offsets_are_recoverable_by_a_force_guided_controller() {
     // contact evaluation (its line search's first trial), and each solve one more at its start.
     assert!(stats.substeps > 0 && stats.iterations > 0, "{stats:?}");
     assert!(stats.evaluations >= stats.iterations + stats.substeps, "{stats:?}");
+}
+
+#[test]
+fn a_motion_that_changes_nothing_costs_one_contact_evaluation() {
+    // In contact, an increment of zero is one sub-step that starts at its own equilibrium: Newton
+    // finds it converged at the first evaluation. A real motion there takes iterations, each with
+    // at least one evaluation of its own.
+    let steps = StepSizes::new(0.5e-3, 0.5f64.to_radians()).unwrap();
+    let mut cell = SimCell::new(SimConfig::default()).unwrap();
+    cell.begin_trial(&TrialSetup {
+        geometry: blindfold_core::Geometry::Circular,
+        dx_m: -0.8e-3,
+        dy_m: -0.4e-3,
+        drz_rad: 0.0,
+        seed: 1,
+    })
+    .unwrap();
+    while cell.read_wrench().unwrap().fz_n < 1.0 {
+        cell.move_relative(&PrimitiveMotion::ZMinus.increment(&steps)).unwrap();
+    }
+    let before = cell.solver_stats();
+    cell.move_relative(&PoseIncrement::from_components([0.0; 6])).unwrap();
+    let still = cell.solver_stats();
+    assert_eq!(
+        (
+            still.substeps - before.substeps,
+            still.iterations - before.iterations,
+            still.evaluations - before.evaluations
+        ),
+        (1, 0, 1),
+        "{before:?} -> {still:?}"
+    );
+    cell.move_relative(&PrimitiveMotion::ZMinus.increment(&steps)).unwrap();
+    let moved = cell.solver_stats();
+    let (iterations, evaluations) = (moved.iterations - still.iterations, moved.evaluations - still.evaluations);
+    assert!(iterations > 0 && evaluations > iterations, "{still:?} -> {moved:?}");
 }

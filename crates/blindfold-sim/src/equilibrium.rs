@@ -288,14 +288,23 @@ pub(crate) struct LastSubstep {
     pub command: Vector6<f64>,
 }
 
-/// How far from parallel (relative to its length) a command may be from the last one for the
-/// secant predictor: exact up to rounding.
-const PARALLEL_TOLERANCE: f64 = 1e-9;
+/// How far a command may turn from the last one for the secant predictor: its part across the
+/// last command's direction, relative to its length (the sine of the angle between them: 30
+/// degrees). The commands of one motion are exactly parallel; the same motion again under the
+/// robot's positioning noise (0.03 mm on a 0.25 mm sub-step) is a few degrees off, and the
+/// primitive motions' other directions are 90 or 180 degrees away. Measured on the replay with
+/// that noise (`sim bench --sim-config` with `[robot] position_noise_std_m = 3e-5`): contact
+/// evaluations per motion 85.8 for exactly parallel commands only, 83.7 at 0.05, 72.0 at 0.2,
+/// 69.7 at 0.5, 69.7 at 0.8; 83.0 against 94.3 with the noise per pose. Without noise nothing
+/// changes: no command there is within 30 degrees of the last unless it is parallel to it.
+const MAX_TURN_FROM_LAST: f64 = 0.5;
 
 /// Where Newton starts the sub-step commanded by `command` from the equilibrium `prev`: a secant
-/// predictor. When the command is the last sub-step's, or a fraction of it (the second half of a
-/// halved sub-step, the next sub-step of a repeated motion), the peg is assumed to move again as it
-/// just did, scaled by that fraction; otherwise it starts where it is.
+/// predictor. When the command is the last sub-step's, a fraction of it (the second half of a
+/// halved sub-step, the next sub-step of a repeated motion) or close to its direction (the same
+/// motion again, with the robot's positioning noise: [`MAX_TURN_FROM_LAST`]), the peg is assumed
+/// to move again as it just did, scaled by the command's projection on the last one; otherwise it
+/// starts where it is.
 ///
 /// Why it matters: at `prev` every sliding contact sits exactly on its friction cone (its anchor
 /// was dragged there when the sub-step was committed), the kink of the friction law, so the
@@ -315,7 +324,7 @@ pub(crate) fn predicted_start(prev: &BodyPose, last: Option<&LastSubstep>, comma
     let fraction = last.command.dot(command) / last_norm2;
     if fraction.is_nan()
         || fraction <= 0.0
-        || (command - last.command * fraction).norm() > PARALLEL_TOLERANCE * command.norm()
+        || (command - last.command * fraction).norm() > MAX_TURN_FROM_LAST * command.norm()
     {
         return *prev;
     }
@@ -490,7 +499,7 @@ mod tests {
     }
 
     #[test]
-    fn the_predictor_repeats_the_last_motion_scaled_to_a_parallel_command() {
+    fn the_predictor_repeats_the_last_motion_scaled_to_a_command_along_it() {
         let from = pose([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]);
         let prev = pose([1e-5, 0.0, -2e-4], [0.0, 0.0, 2e-3]);
         let last = LastSubstep { from, command: command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]) };
@@ -502,6 +511,17 @@ mod tests {
         let half = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -1.25e-4, 0.0, 0.0, 0.0]));
         assert!((half.t - Vector3::new(1.5e-5, 0.0, -3e-4)).norm() < 1e-15);
         assert!((half.q.scaled_axis() - Vector3::new(0.0, 0.0, 3e-3)).norm() < 1e-12);
+        // The same motion turned by 11 degrees (positioning noise): its projection on the last
+        // command is the whole of it, so the whole last motion again.
+        let noisy = predicted_start(&prev, Some(&last), &command([5e-5, 0.0, -2.5e-4, 0.0, 0.0, 0.0]));
+        assert!((noisy.t - same.t).norm() < 1e-15);
+        // At just under 30 degrees still predicted, at just over not.
+        let turn = |deg: f64| {
+            let a = deg.to_radians();
+            command([2.5e-4 * a.sin(), 0.0, -2.5e-4 * a.cos(), 0.0, 0.0, 0.0])
+        };
+        assert_ne!(predicted_start(&prev, Some(&last), &turn(29.9)), prev);
+        assert_eq!(predicted_start(&prev, Some(&last), &turn(30.1)), prev);
     }
 
     #[test]
@@ -511,11 +531,11 @@ mod tests {
         let down = command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]);
         let last = LastSubstep { from, command: down };
         for other in [
-            command([2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]),   // another direction
-            command([0.0, 0.0, 2.5e-4, 0.0, 0.0, 0.0]),   // the reverse
-            command([1e-9, 0.0, -2.5e-4, 0.0, 0.0, 0.0]), // nearly, not exactly, parallel
-            command([0.0, 0.0, 0.0, 0.0, 0.0, 4.4e-3]),   // a rotation after a translation
-            command([0.0; 6]),                            // no motion (settling)
+            command([2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]),     // another direction
+            command([0.0, 0.0, 2.5e-4, 0.0, 0.0, 0.0]),     // the reverse
+            command([2.5e-4, 0.0, -2.5e-4, 0.0, 0.0, 0.0]), // turned by 45 degrees
+            command([0.0, 0.0, 0.0, 0.0, 0.0, 4.4e-3]),     // a rotation after a translation
+            command([0.0; 6]),                              // no motion (settling)
         ] {
             assert_eq!(predicted_start(&prev, Some(&last), &other), prev, "{other:?}");
         }

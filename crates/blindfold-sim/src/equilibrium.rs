@@ -5,12 +5,12 @@
 //! balance: `K (x_c - x) + W_c(x) + W_g = 0`, written about the peg tip.
 //!
 //! Each sub-step is solved by damped Newton, started from the previous equilibrium moved on as
-//! the last sub-step moved it when the command repeats (a secant predictor, `predicted_start`;
-//! otherwise from the previous equilibrium itself), with the consistent tangent: the holder's
-//! stiffness (with the geometric term of its turning lever) plus each contact's `G^T K_i G`,
-//! `K_i` the exact derivative of the penalty-and-friction law (the spring for a sticking sample;
-//! for a sliding one the normal spring, the friction cap's growth with it and the turning of the
-//! slip direction). Sliding makes it non-symmetric: LU.
+//! the last sub-step moved it when the command repeats or nearly does (a secant predictor,
+//! `predicted_start`; otherwise from the previous equilibrium itself), with the consistent
+//! tangent: the holder's stiffness (with the geometric term of its turning lever) plus each
+//! contact's `G^T K_i G`, `K_i` the exact derivative of the penalty-and-friction law (the spring
+//! for a sticking sample; for a sliding one the normal spring, the friction cap's growth with it
+//! and the turning of the slip direction). Sliding makes it non-symmetric: LU.
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
 //! overshooting; it is nonmonotone (a trial must beat a weighted mean of the recent merits, not
 //! the current one: see `Reference`), so a full step across a stick/slip change that raises the

@@ -2,9 +2,7 @@
 
 use crate::config::{InvalidConfig, NoiseModel, SimConfig};
 use crate::contact::{BodyPose, Class, ContactModel, Memory, Sample};
-use crate::equilibrium::{
-    Holder, LastSubstep, Workspace, predicted_start, solve, solve_with_caps_fixed_point, twist_between,
-};
+use crate::equilibrium::{Answers, Holder, LastSubstep, Workspace, solve, solve_with_caps_fixed_point, twist_between};
 use crate::hole::Hole;
 use crate::peg::{Peg, cross_section};
 use blindfold_core::{
@@ -183,6 +181,8 @@ pub struct SimCell {
     target: BodyPose,
     /// The last solved sub-step since the peg was placed: the solver's secant predictor.
     last_substep: Option<LastSubstep>,
+    /// How the peg answered earlier motions' sub-steps since it was placed: the second predictor.
+    answers: Answers,
     /// Commanded pose as the robot believes it, world frame.
     commanded: BodyPose,
     /// World -> hole: p_h = rot * p_w + offset.
@@ -240,6 +240,7 @@ impl SimCell {
             actual: identity,
             target: identity,
             last_substep: None,
+            answers: Answers::default(),
             commanded: identity,
             rot: UnitQuaternion::identity(),
             offset: Vector3::zeros(),
@@ -325,6 +326,7 @@ impl SimCell {
         self.actual = pose;
         self.target = pose;
         self.last_substep = None;
+        self.answers.clear();
         self.memory.clear();
         // Settle under gravity and any contact from there.
         self.advance_to(pose);
@@ -348,7 +350,7 @@ impl SimCell {
         for i in 1..=n {
             let f = i as f64 / n as f64;
             let sub = BodyPose { t: from.t + dt * f, q: UnitQuaternion::from_scaled_axis(dphi * f) * from.q };
-            self.substep(sub, 0);
+            self.substep(sub, 0, Some(i - 1));
         }
         self.target = target;
     }
@@ -361,19 +363,22 @@ impl SimCell {
         lowest < 1e-3
     }
 
-    fn substep(&mut self, sub: BodyPose, depth: u32) {
+    /// Solves and commits one sub-step to `sub`: the `index`-th of its motion, or `None` for a
+    /// half of a halved one (`depth` halvings deep).
+    fn substep(&mut self, sub: BodyPose, depth: u32, index: Option<usize>) {
         let model = self.models[geometry_slot(self.geometry)].as_ref().expect("model built");
         let s = &self.config.solver;
         let prev = self.actual;
-        // Try the exact law straight away (a short Newton on the residual, started where the
-        // last sub-step's motion predicts the peg: `predicted_start`); only if that fails, go
+        // Try the exact law straight away (a short Newton on the residual, started where the peg
+        // answered this sub-step of the last motion this way, `Answers`, else where the last
+        // sub-step's motion predicts it, `predicted_start`); only if that fails, go
         // through the robust energy phase first from the previous equilibrium (the previous
         // sub-step's friction caps held fixed, so every force is an energy gradient), then the
         // exact law from there. See `equilibrium`.
         let ws = &mut self.workspace;
         let (it, tol) = (s.max_iterations, s.tolerance_n);
         let command = twist_between(&self.target, &sub);
-        let start = predicted_start(&prev, self.last_substep.as_ref(), &command);
+        let start = self.answers.start(&prev, self.last_substep.as_ref(), index, &command);
         let mut solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
         self.stats.iterations += solved.iterations as u64;
         if !solved.converged {
@@ -390,8 +395,8 @@ impl SimCell {
                 self.stats.bisections += 1;
                 let start = self.target;
                 let mid = BodyPose { t: 0.5 * (start.t + sub.t), q: start.q.nlerp(&sub.q, 0.5) };
-                self.substep(mid, depth + 1);
-                self.substep(sub, depth + 1);
+                self.substep(mid, depth + 1, None);
+                self.substep(sub, depth + 1, None);
                 return;
             }
             // Last resort: a fixed point on the friction caps (see `equilibrium`).
@@ -416,6 +421,7 @@ impl SimCell {
             self.stats.worst_residual_n = self.stats.worst_residual_n.max(solved.residual_n);
         }
         self.last_substep = Some(LastSubstep { from: prev, command });
+        self.answers.remember(index, command, &prev, &solved.pose);
         self.commit(solved.pose);
         self.target = sub;
     }

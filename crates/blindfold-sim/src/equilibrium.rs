@@ -6,7 +6,9 @@
 //!
 //! Each sub-step is solved by damped Newton, started from the previous equilibrium moved on as
 //! the last sub-step moved it when the command repeats or nearly does (a secant predictor,
-//! `predicted_start`; otherwise from the previous equilibrium itself), with the consistent
+//! `predicted_start`), or as the peg answered the same sub-step of the newest earlier motion this
+//! way when the motion turns away from the last one (a reversal, a Z- after an X+: `Answers`), or
+//! else from the previous equilibrium itself, with the consistent
 //! tangent: the holder's stiffness (with the geometric term of its turning lever) plus each
 //! contact's `G^T K_i G`, `K_i` the exact derivative of the penalty-and-friction law (the spring
 //! for a sticking sample; for a sliding one the normal spring, the friction cap's growth with it
@@ -16,7 +18,7 @@
 //! the current one: see `Reference`), so a full step across a stick/slip change that raises the
 //! residual for one iteration is not cut. It converges in two to four iterations on a benign step
 //! (the peg sliding down one wall); on the motions of recorded campaigns ([`crate::replay`]) the
-//! mean is 10: near
+//! mean is 4 (10 from the secant predictor alone): near
 //! stick/slip and active-set changes (two-point contact, a rim riding over an edge, a face or the
 //! edge ring reached within one step) full steps are cut to a few percent by the line search,
 //! which gives a direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is the exact
@@ -303,8 +305,8 @@ const MAX_TURN_FROM_LAST: f64 = 0.5;
 /// predictor. When the command is the last sub-step's, a fraction of it (the second half of a
 /// halved sub-step, the next sub-step of a repeated motion) or close to its direction (the same
 /// motion again, with the robot's positioning noise: [`MAX_TURN_FROM_LAST`]), the peg is assumed
-/// to move again as it just did, scaled by the command's projection on the last one; otherwise it
-/// starts where it is.
+/// to move again as it just did, scaled by the command's projection on the last one; otherwise
+/// `None`, and the sub-step starts from a remembered answer ([`Answers`]) or where the peg is.
 ///
 /// Why it matters: at `prev` every sliding contact sits exactly on its friction cone (its anchor
 /// was dragged there when the sub-step was committed), the kink of the friction law, so the
@@ -315,20 +317,142 @@ const MAX_TURN_FROM_LAST: f64 = 0.5;
 /// memory still comes from `prev`. On the replay workload it takes the mean Newton iterations per
 /// sub-step from 16.3 to 11.4 and the sub-steps accepted unconverged from 30 to 3 (see
 /// docs/EXPERIMENTS.md, simulator speed).
-pub(crate) fn predicted_start(prev: &BodyPose, last: Option<&LastSubstep>, command: &Vector6<f64>) -> BodyPose {
-    let Some(last) = last else { return *prev };
-    let last_norm2 = last.command.norm_squared();
+pub(crate) fn predicted_start(prev: &BodyPose, last: Option<&LastSubstep>, command: &Vector6<f64>) -> Option<BodyPose> {
+    let last = last?;
+    fraction_along(&last.command, command).map(|fraction| apply_twist(prev, &twist_between(&last.from, prev), fraction))
+}
+
+/// The projection of `command` on `last` (as a multiple of `last`) when `command` points the same
+/// way within [`MAX_TURN_FROM_LAST`]; `None` otherwise.
+fn fraction_along(last: &Vector6<f64>, command: &Vector6<f64>) -> Option<f64> {
+    let last_norm2 = last.norm_squared();
     if last_norm2 == 0.0 {
-        return *prev;
+        return None;
     }
-    let fraction = last.command.dot(command) / last_norm2;
-    if fraction.is_nan()
-        || fraction <= 0.0
-        || (command - last.command * fraction).norm() > MAX_TURN_FROM_LAST * command.norm()
+    let fraction = last.dot(command) / last_norm2;
+    if fraction.is_nan() || fraction <= 0.0 || (command - last * fraction).norm() > MAX_TURN_FROM_LAST * command.norm()
     {
-        return *prev;
+        return None;
     }
-    apply_twist(prev, &twist_between(&last.from, prev), fraction)
+    Some(fraction)
+}
+
+/// How many answers [`Answers`] keeps: a direction per primitive motion and sub-step (a full
+/// primitive step is two sub-steps at the default `max_substep_m`; more are kept, then the oldest
+/// go). Measured on the replay (`sim bench`, before the repeat test): 4 kept, 41.2 contact
+/// evaluations per motion; 12, 23.6; 24, the same runs as 12.
+const ANSWERS_KEPT: usize = 12;
+
+/// How close a sub-step started from a remembered answer must end to that start for the motion
+/// to count as repeating the remembered one (so that its next sub-step may start from the
+/// remembered answer too): relative to the command, `|dt| + L |dphi|` with `L` the residual's
+/// moment lever. Measured on the replay (contact evaluations per motion; mean reading error
+/// against a replay with 10x shorter sub-steps, 0.0158 N before `Answers`): 0.1, 21.2 and
+/// 0.0189 N (one sequence, a Y+/Y- cycle on the square peg, settles in another frictional
+/// equilibrium, fx 0.25 N higher, and stays there); 0.01, 22.0 and 0.0158 N; 0.001, 27.3 and
+/// 0.0157 N; without the test (every sub-step from its answer), 23.6 and 0.0210 N.
+const REPEAT_TOLERANCE: f64 = 1e-2;
+
+/// One remembered answer: the `index`-th sub-step of a motion, its command and how the peg moved.
+#[derive(Debug, Clone, Copy)]
+struct Answer {
+    index: usize,
+    command: Vector6<f64>,
+    /// The twist from the sub-step's start to its equilibrium.
+    response: Vector6<f64>,
+}
+
+/// How the peg answered the sub-steps of earlier motions, newest first, one per direction and
+/// sub-step index: where Newton starts a sub-step that the secant predictor ([`predicted_start`])
+/// cannot place ([`Answers::start`]).
+///
+/// Why: the secant predictor knows only the last sub-step, so it has nothing for a motion that
+/// turns away from the last one (X- after X+, Z- after X+), and for the second sub-step of a
+/// reversal it predicts the first one's answer, which is wrong: the first sub-step of a reversal
+/// mostly re-sticks the contacts, the second slides them. Measured on the replay, first sub-steps
+/// the secant predictor cannot place were a third of all contact evaluations (12.3 Newton
+/// iterations, 36.5 evaluations each, against 6.0 and 11.5 for predicted ones). Contact control
+/// revisits the same few motions (a lateral correction and back, Z- between), so:
+///
+/// - the first sub-step of a motion that does not continue the last one starts as the peg
+///   answered the first sub-step of the newest earlier motion about this way;
+/// - a later sub-step starts from the remembered answer of its index only while the motion
+///   repeats the remembered one (its previous sub-step ended within [`REPEAT_TOLERANCE`] of where
+///   the remembered answer put it), else from the secant predictor, as before. A motion that
+///   does not repeat (the same command from another contact state) is where a remembered start
+///   can lead Newton to another of the frictional equilibria a sub-step admits, farther from
+///   the continuous path; the test keeps the readings as close to that path as before.
+///
+/// As with the secant predictor only the start changes: every sub-step still ends at the same
+/// tolerance on the same law, with the friction memory of its own start.
+#[derive(Debug, Default, Clone)]
+pub(crate) struct Answers {
+    entries: Vec<Answer>,
+    /// The start [`Answers::start`] took from a remembered answer, for [`Answers::remember`].
+    predicted: Option<BodyPose>,
+    /// The last sub-step started from a remembered answer and ended where it predicted.
+    repeating: bool,
+}
+
+impl Answers {
+    /// Forgets everything (a new trial: the peg was placed).
+    pub fn clear(&mut self) {
+        self.entries.clear();
+        self.predicted = None;
+        self.repeating = false;
+    }
+
+    /// Where Newton starts the `index`-th sub-step of a motion (`None`: a half of a halved
+    /// sub-step) commanded by `command` from the equilibrium `prev`, `last` the sub-step solved
+    /// last: see [`Answers`] for which predictor.
+    pub fn start(
+        &mut self,
+        prev: &BodyPose,
+        last: Option<&LastSubstep>,
+        index: Option<usize>,
+        command: &Vector6<f64>,
+    ) -> BodyPose {
+        let by_secant = predicted_start(prev, last, command);
+        self.predicted = match index {
+            Some(0) if by_secant.is_none() => self.predict(prev, 0, command),
+            Some(i) if i > 0 && self.repeating => self.predict(prev, i, command),
+            _ => None,
+        };
+        self.predicted.or(by_secant).unwrap_or(*prev)
+    }
+
+    /// The newest remembered answer of `index` about the way of `command`, applied at `prev`
+    /// and scaled by the command's projection on it.
+    fn predict(&self, prev: &BodyPose, index: usize, command: &Vector6<f64>) -> Option<BodyPose> {
+        self.entries
+            .iter()
+            .filter(|a| a.index == index)
+            .find_map(|a| fraction_along(&a.command, command).map(|f| apply_twist(prev, &a.response, f)))
+    }
+
+    /// Records the solved sub-step that [`Answers::start`] last placed: the `index`-th of its
+    /// motion (`None`: a half of a halved one, not remembered), commanded by `command`, from
+    /// `from` to the equilibrium `to`. It replaces the answer of that index and direction, or the
+    /// oldest when [`ANSWERS_KEPT`] are kept.
+    pub fn remember(&mut self, index: Option<usize>, command: Vector6<f64>, from: &BodyPose, to: &BodyPose) {
+        self.repeating = self.predicted.take().is_some_and(|p| {
+            let miss = twist_between(&p, to);
+            let length = |t: &Vector6<f64>| t.fixed_rows::<3>(0).norm() + MOMENT_SCALE_M * t.fixed_rows::<3>(3).norm();
+            length(&miss) <= REPEAT_TOLERANCE * length(&command)
+        });
+        let Some(index) = index else { return };
+        let same = self.entries.iter().position(|a| a.index == index && fraction_along(&a.command, &command).is_some());
+        match same {
+            Some(i) => {
+                self.entries.remove(i);
+            }
+            None if self.entries.len() >= ANSWERS_KEPT => {
+                self.entries.pop();
+            }
+            None => {}
+        }
+        self.entries.insert(0, Answer { index, command, response: twist_between(from, to) });
+    }
 }
 
 /// The twist `(dt, dphi)` that takes `from` to `to` (world frame, rotation about the tip): the
@@ -504,28 +628,28 @@ mod tests {
         let prev = pose([1e-5, 0.0, -2e-4], [0.0, 0.0, 2e-3]);
         let last = LastSubstep { from, command: command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]) };
         // The same command: the peg is predicted to move again as it just did.
-        let same = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]));
+        let same = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0])).unwrap();
         assert!((same.t - Vector3::new(2e-5, 0.0, -4e-4)).norm() < 1e-15);
         assert!((same.q.scaled_axis() - Vector3::new(0.0, 0.0, 4e-3)).norm() < 1e-12);
         // Half of it (a halved sub-step): half the motion.
-        let half = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -1.25e-4, 0.0, 0.0, 0.0]));
+        let half = predicted_start(&prev, Some(&last), &command([0.0, 0.0, -1.25e-4, 0.0, 0.0, 0.0])).unwrap();
         assert!((half.t - Vector3::new(1.5e-5, 0.0, -3e-4)).norm() < 1e-15);
         assert!((half.q.scaled_axis() - Vector3::new(0.0, 0.0, 3e-3)).norm() < 1e-12);
         // The same motion turned by 11 degrees (positioning noise): its projection on the last
         // command is the whole of it, so the whole last motion again.
-        let noisy = predicted_start(&prev, Some(&last), &command([5e-5, 0.0, -2.5e-4, 0.0, 0.0, 0.0]));
+        let noisy = predicted_start(&prev, Some(&last), &command([5e-5, 0.0, -2.5e-4, 0.0, 0.0, 0.0])).unwrap();
         assert!((noisy.t - same.t).norm() < 1e-15);
         // At just under 30 degrees still predicted, at just over not.
         let turn = |deg: f64| {
             let a = deg.to_radians();
             command([2.5e-4 * a.sin(), 0.0, -2.5e-4 * a.cos(), 0.0, 0.0, 0.0])
         };
-        assert_ne!(predicted_start(&prev, Some(&last), &turn(29.9)), prev);
-        assert_eq!(predicted_start(&prev, Some(&last), &turn(30.1)), prev);
+        assert!(predicted_start(&prev, Some(&last), &turn(29.9)).is_some_and(|p| p != prev));
+        assert_eq!(predicted_start(&prev, Some(&last), &turn(30.1)), None);
     }
 
     #[test]
-    fn the_predictor_starts_where_the_peg_is_otherwise() {
+    fn the_secant_predictor_has_nothing_for_another_direction() {
         let from = pose([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]);
         let prev = pose([1e-5, 0.0, -2e-4], [0.0, 0.0, 2e-3]);
         let down = command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]);
@@ -537,10 +661,95 @@ mod tests {
             command([0.0, 0.0, 0.0, 0.0, 0.0, 4.4e-3]),     // a rotation after a translation
             command([0.0; 6]),                              // no motion (settling)
         ] {
-            assert_eq!(predicted_start(&prev, Some(&last), &other), prev, "{other:?}");
+            assert_eq!(predicted_start(&prev, Some(&last), &other), None, "{other:?}");
         }
-        assert_eq!(predicted_start(&prev, None, &down), prev, "no history after the peg is placed");
+        assert_eq!(predicted_start(&prev, None, &down), None, "no history after the peg is placed");
         let still = LastSubstep { from, command: command([0.0; 6]) };
-        assert_eq!(predicted_start(&prev, Some(&still), &down), prev);
+        assert_eq!(predicted_start(&prev, Some(&still), &down), None);
+    }
+
+    fn twist_norm(t: &Vector6<f64>) -> f64 {
+        t.norm()
+    }
+
+    #[test]
+    fn a_reversal_starts_as_the_peg_answered_the_last_motion_that_way() {
+        let x_plus = command([2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let x_minus = -x_plus;
+        let a = pose([0.0, 0.0, -1e-3], [0.0, 0.0, 0.0]);
+        let b = pose([2e-4, 0.0, -1e-3], [0.0, 1e-3, 0.0]);
+        let mut answers = Answers::default();
+        // Nothing remembered: where the peg is.
+        assert_eq!(answers.start(&b, None, Some(0), &x_minus), b);
+        answers.remember(Some(0), x_minus, &b, &a);
+        // X+ from a, then X- again: the last sub-step (X+) does not predict it, the remembered X-
+        // does, scaled by the projection (a half step: half the answer).
+        let last = LastSubstep { from: a, command: x_plus };
+        let start = answers.start(&b, Some(&last), Some(0), &(x_minus * 0.5));
+        let expected = apply_twist(&b, &twist_between(&b, &a), 0.5);
+        assert!(twist_norm(&twist_between(&start, &expected)) < 1e-15);
+        // An index without an answer, or a half of a halved sub-step: the secant predictor's
+        // answer (here none: where the peg is).
+        assert_eq!(answers.start(&b, Some(&last), Some(3), &x_minus), b);
+        assert_eq!(answers.start(&b, Some(&last), None, &x_minus), b);
+        // A motion that continues the last one keeps the secant predictor.
+        let continuing = answers.start(&b, Some(&last), Some(0), &x_plus);
+        assert_eq!(Some(continuing), predicted_start(&b, Some(&last), &x_plus));
+        // A new trial forgets.
+        answers.clear();
+        assert_eq!(answers.start(&b, Some(&last), Some(0), &x_minus), b);
+    }
+
+    #[test]
+    fn a_later_sub_step_uses_its_answer_only_while_the_motion_repeats_the_remembered_one() {
+        let x_minus = command([-2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let p0 = pose([2e-4, 0.0, -1e-3], [0.0, 0.0, 0.0]);
+        let p1 = pose([1.9e-4, 0.0, -1e-3], [0.0, 2e-4, 0.0]); // the reversal's first sub-step re-sticks
+        let p2 = pose([0.5e-4, 0.0, -1e-3], [0.0, 6e-4, 0.0]); // the second slides
+        let mut answers = Answers::default();
+        answers.remember(Some(0), x_minus, &p0, &p1);
+        answers.remember(Some(1), x_minus, &p1, &p2);
+        let second = |answers: &mut Answers, from: &BodyPose, to: &BodyPose| {
+            let start = answers.start(from, None, Some(0), &x_minus);
+            answers.remember(Some(0), x_minus, from, to);
+            let last = LastSubstep { from: *from, command: x_minus };
+            (start, answers.start(to, Some(&last), Some(1), &x_minus))
+        };
+        // The first sub-step ends where its answer put it (within 1 % of the command): the
+        // second starts from its own answer, not from the first one's motion repeated.
+        let (start, next) = second(&mut answers, &p0, &p1);
+        assert_eq!(start, p1);
+        assert!(twist_norm(&twist_between(&next, &p2)) < 1e-15);
+        // It ends 10 um (4 % of the command) away: the secant predictor instead.
+        let off = pose([1.8e-4, 0.0, -1e-3], [0.0, 2e-4, 0.0]);
+        let (_, next) = second(&mut answers, &p0, &off);
+        let last = LastSubstep { from: p0, command: x_minus };
+        assert_eq!(Some(next), predicted_start(&off, Some(&last), &x_minus));
+    }
+
+    #[test]
+    fn answers_keep_one_per_direction_and_index_and_forget_the_oldest() {
+        let from = pose([0.0, 0.0, -1e-3], [0.0, 0.0, 0.0]);
+        let axis = |i: usize| {
+            let mut c = [0.0; 6];
+            c[i % 6] = if i < 6 { 2.5e-4 } else { -2.5e-4 };
+            command(c)
+        };
+        let moved = |d: f64| pose([d, 0.0, -1e-3], [0.0, 0.0, 0.0]);
+        let mut answers = Answers::default();
+        // The same direction and index twice: the newer answer replaces the older.
+        answers.remember(Some(0), axis(0), &from, &moved(1e-5));
+        answers.remember(Some(0), axis(0), &from, &moved(2e-5));
+        assert_eq!(answers.entries.len(), 1);
+        assert!(twist_norm(&twist_between(&answers.start(&from, None, Some(0), &axis(0)), &moved(2e-5))) < 1e-15);
+        // Twelve directions and then a thirteenth answer: the oldest (the first direction) goes.
+        for i in 1..12 {
+            answers.remember(Some(0), axis(i), &from, &moved(1e-6 * i as f64));
+        }
+        assert_eq!(answers.entries.len(), ANSWERS_KEPT);
+        answers.remember(Some(1), axis(1), &from, &moved(3e-5));
+        assert_eq!(answers.entries.len(), ANSWERS_KEPT);
+        assert_eq!(answers.start(&from, None, Some(0), &axis(0)), from, "the oldest answer was forgotten");
+        assert_ne!(answers.start(&from, None, Some(0), &axis(1)), from);
     }
 }

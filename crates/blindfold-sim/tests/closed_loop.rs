@@ -111,3 +111,32 @@ fn a_motion_that_changes_nothing_costs_one_contact_evaluation() {
     let (iterations, evaluations) = (moved.iterations - still.iterations, moved.evaluations - still.evaluations);
     assert!(iterations > 0 && evaluations > iterations, "{still:?} -> {moved:?}");
 }
+
+#[test]
+fn a_cycle_of_motions_in_contact_costs_about_one_evaluation_per_sub_step_once_it_repeats() {
+    // X+/X- in contact, as a controller's 2-cycle does: the first reversals have no prediction
+    // and take Newton iterations; from the second cycle on each sub-step starts from the peg's
+    // remembered answer to the same sub-step of the last motion that way, which is where it
+    // ends, so it converges at (or one step after) its first evaluation.
+    let steps = StepSizes::new(0.5e-3, 0.5f64.to_radians()).unwrap();
+    for (geometry, dx_m, dy_m) in
+        [(blindfold_core::Geometry::Circular, -0.8e-3, -0.4e-3), (blindfold_core::Geometry::Square, 0.5e-3, 0.3e-3)]
+    {
+        let mut cell = SimCell::new(SimConfig::default()).unwrap();
+        cell.begin_trial(&TrialSetup { geometry, dx_m, dy_m, drz_rad: 0.0, seed: 1 }).unwrap();
+        while cell.read_wrench().unwrap().fz_n < 1.0 {
+            cell.move_relative(&PrimitiveMotion::ZMinus.increment(&steps)).unwrap();
+        }
+        let mut cost = Vec::new();
+        for m in [PrimitiveMotion::XPlus, PrimitiveMotion::XMinus].iter().cycle().take(12) {
+            let before = cell.solver_stats();
+            cell.move_relative(&m.increment(&steps)).unwrap();
+            let after = cell.solver_stats();
+            cost.push((after.substeps - before.substeps, after.evaluations - before.evaluations));
+        }
+        assert!(cost[0].1 > 4 * cost[0].0, "{geometry:?}: the first motion has nothing to start from: {cost:?}");
+        for &(substeps, evaluations) in &cost[4..] {
+            assert!(substeps > 0 && evaluations <= 2 * substeps, "{geometry:?}: {cost:?}");
+        }
+    }
+}

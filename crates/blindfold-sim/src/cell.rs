@@ -369,9 +369,9 @@ impl SimCell {
         let model = self.models[geometry_slot(self.geometry)].as_ref().expect("model built");
         let s = &self.config.solver;
         let prev = self.actual;
-        // Try the exact law straight away (a short Newton on the residual, started where the peg
-        // answered this sub-step of the last motion this way, `Answers`, else where the last
-        // sub-step's motion predicts it, `predicted_start`); only if that fails, go
+        // Try the exact law straight away (a short Newton on the residual, started where the same
+        // sub-step from the same pose ended before, `Answers`, else where the last sub-step's
+        // motion predicts the peg, `predicted_start`); only if that fails, go
         // through the robust energy phase first from the previous equilibrium (the previous
         // sub-step's friction caps held fixed, so every force is an energy gradient), then the
         // exact law from there. See `equilibrium`.

@@ -6,9 +6,9 @@
 //!
 //! Each sub-step is solved by damped Newton, started from the previous equilibrium moved on as
 //! the last sub-step moved it when the command repeats or nearly does (a secant predictor,
-//! `predicted_start`), or as the peg answered the same sub-step of the newest earlier motion this
-//! way when the motion turns away from the last one (a reversal, a Z- after an X+: `Answers`), or
-//! else from the previous equilibrium itself, with the consistent
+//! `predicted_start`; where the same sub-step from the same pose was solved before, as in a
+//! controller's limit cycle, where that one ended: `Answers`; otherwise from the previous
+//! equilibrium itself), with the consistent
 //! tangent: the holder's stiffness (with the geometric term of its turning lever) plus each
 //! contact's `G^T K_i G`, `K_i` the exact derivative of the penalty-and-friction law (the spring
 //! for a sticking sample; for a sliding one the normal spring, the friction cap's growth with it
@@ -18,7 +18,7 @@
 //! the current one: see `Reference`), so a full step across a stick/slip change that raises the
 //! residual for one iteration is not cut. It converges in two to four iterations on a benign step
 //! (the peg sliding down one wall); on the motions of recorded campaigns ([`crate::replay`]) the
-//! mean is 4 (10 from the secant predictor alone): near
+//! mean is 6 (10 from the secant predictor alone): near
 //! stick/slip and active-set changes (two-point contact, a rim riding over an edge, a face or the
 //! edge ring reached within one step) full steps are cut to a few percent by the line search,
 //! which gives a direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is the exact
@@ -337,109 +337,105 @@ fn fraction_along(last: &Vector6<f64>, command: &Vector6<f64>) -> Option<f64> {
     Some(fraction)
 }
 
-/// How many answers [`Answers`] keeps: a direction per primitive motion and sub-step (a full
-/// primitive step is two sub-steps at the default `max_substep_m`; more are kept, then the oldest
-/// go). Measured on the replay (`sim bench`, before the repeat test): 4 kept, 41.2 contact
-/// evaluations per motion; 12, 23.6; 24, the same runs as 12.
+/// How many sub-steps [`Answers`] keeps: one per direction and index within a motion (a full
+/// primitive step is two sub-steps at the default `max_substep_m`); beyond that the oldest go.
 const ANSWERS_KEPT: usize = 12;
 
-/// How close a sub-step started from a remembered answer must end to that start for the motion
-/// to count as repeating the remembered one (so that its next sub-step may start from the
-/// remembered answer too): relative to the command, `|dt| + L |dphi|` with `L` the residual's
-/// moment lever. Measured on the replay (contact evaluations per motion; mean reading error
-/// against a replay with 10x shorter sub-steps, 0.0158 N before `Answers`): 0.1, 21.2 and
-/// 0.0189 N (one sequence, a Y+/Y- cycle on the square peg, settles in another frictional
-/// equilibrium, fx 0.25 N higher, and stays there); 0.01, 22.0 and 0.0158 N; 0.001, 27.3 and
-/// 0.0157 N; without the test (every sub-step from its answer), 23.6 and 0.0210 N.
-const REPEAT_TOLERANCE: f64 = 1e-2;
+/// How close a sub-step's start pose and command must be to a remembered one's for it to be the
+/// same sub-step again ([`Answers`]): relative to the command, each measured as `|dt| + L |dphi|`
+/// with `L` the residual's moment lever (0.01 m), so 25 nm on a 0.25 mm sub-step. Measured on
+/// the replay (contact evaluations per motion; mean reading error against the replay with 10x
+/// shorter sub-steps, 0.0158 N without `Answers`): 1e-2, 38.2 and 0.0160 N (in a Y+/Y- cycle in
+/// the bore the peg returns to within 2.5 um of its pose while the friction anchors have slipped
+/// on, so the remembered end is not quite this equilibrium: readings up to 0.22 N off); 1e-3,
+/// 38.9 and 0.0158 N; 1e-4, 38.6 and 0.0158 N (4 readings of 4,263 more than 1e-4 N from the
+/// secant predictor's alone, the largest 0.07 N); 1e-6, 39.1. With 0.03 mm positioning noise no
+/// sub-step is a repeat.
+const REPEAT_TOLERANCE: f64 = 1e-4;
 
-/// One remembered answer: the `index`-th sub-step of a motion, its command and how the peg moved.
+/// `|dt| + L |dphi|` of a twist, m.
+fn twist_length(t: &Vector6<f64>) -> f64 {
+    t.fixed_rows::<3>(0).norm() + MOMENT_SCALE_M * t.fixed_rows::<3>(3).norm()
+}
+
+/// One solved sub-step: the `index`-th of its motion, where it started, its command, where it
+/// ended.
 #[derive(Debug, Clone, Copy)]
 struct Answer {
     index: usize,
+    from: BodyPose,
     command: Vector6<f64>,
-    /// The twist from the sub-step's start to its equilibrium.
-    response: Vector6<f64>,
+    to: BodyPose,
 }
 
-/// How the peg answered the sub-steps of earlier motions, newest first, one per direction and
-/// sub-step index: where Newton starts a sub-step that the secant predictor ([`predicted_start`])
-/// cannot place ([`Answers::start`]).
+/// The sub-steps solved since the peg was placed, newest first, one per direction and index
+/// within a motion: a sub-step that repeats one of them (the same index, command and start pose,
+/// within [`REPEAT_TOLERANCE`]) starts where that one ended ([`Answers::start`]).
 ///
-/// Why: the secant predictor knows only the last sub-step, so it has nothing for a motion that
-/// turns away from the last one (X- after X+, Z- after X+), and for the second sub-step of a
-/// reversal it predicts the first one's answer, which is wrong: the first sub-step of a reversal
-/// mostly re-sticks the contacts, the second slides them. Measured on the replay, first sub-steps
-/// the secant predictor cannot place were a third of all contact evaluations (12.3 Newton
-/// iterations, 36.5 evaluations each, against 6.0 and 11.5 for predicted ones). Contact control
-/// revisits the same few motions (a lateral correction and back, Z- between), so:
+/// Why: a controller in a limit cycle (X+/X-, Z+/Z-, X- X+ Z-: the paper's loop, and most
+/// 300-motion failures) commands the same sub-steps from the same poses again and again, and the
+/// secant predictor ([`predicted_start`]) has nothing for a reversal: each cycle paid the full
+/// Newton solve from the previous equilibrium (12 iterations, 37 contact evaluations for the
+/// first sub-step of a reversal, on the replay). Started where the same sub-step ended last
+/// time, Newton stops at its first or second evaluation.
 ///
-/// - the first sub-step of a motion that does not continue the last one starts as the peg
-///   answered the first sub-step of the newest earlier motion about this way;
-/// - a later sub-step starts from the remembered answer of its index only while the motion
-///   repeats the remembered one (its previous sub-step ended within [`REPEAT_TOLERANCE`] of where
-///   the remembered answer put it), else from the secant predictor, as before. A motion that
-///   does not repeat (the same command from another contact state) is where a remembered start
-///   can lead Newton to another of the frictional equilibria a sub-step admits, farther from
-///   the continuous path; the test keeps the readings as close to that path as before.
-///
-/// As with the secant predictor only the start changes: every sub-step still ends at the same
-/// tolerance on the same law, with the friction memory of its own start.
+/// Only repeats, not "the same motion from somewhere else": a sub-step admits more than one
+/// frictional equilibrium where the peg can stick or slip off an edge, and Newton finds the one
+/// near its start. Starting every reversal from how the peg answered the same motion last time,
+/// wherever it was, was measured (docs/EXPERIMENTS.md): the replay 2.6x cheaper and campaigns of
+/// the default controller 20 % cheaper, but in campaigns with orientation errors turned pegs on the
+/// chamfer edge slipped into equilibria that the same motions with 10x shorter sub-steps do not
+/// reach (fz 7.6 N where that path reads 22.8 N); restricted to starts with the same samples in
+/// contact it no longer did, but then the default controller's campaigns cost 1 to 5 % more
+/// evaluations than without it. From the same pose the remembered end is where the path from
+/// there led, so only the start changes: every sub-step still ends at the same tolerance on the
+/// same law, with the friction memory of its own start.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct Answers {
     entries: Vec<Answer>,
-    /// The start [`Answers::start`] took from a remembered answer, for [`Answers::remember`].
-    predicted: Option<BodyPose>,
-    /// The last sub-step started from a remembered answer and ended where it predicted.
-    repeating: bool,
 }
 
 impl Answers {
     /// Forgets everything (a new trial: the peg was placed).
     pub fn clear(&mut self) {
         self.entries.clear();
-        self.predicted = None;
-        self.repeating = false;
     }
 
     /// Where Newton starts the `index`-th sub-step of a motion (`None`: a half of a halved
     /// sub-step) commanded by `command` from the equilibrium `prev`, `last` the sub-step solved
-    /// last: see [`Answers`] for which predictor.
+    /// last: where the same sub-step from the same pose ended before, else the secant
+    /// prediction, else `prev`.
     pub fn start(
-        &mut self,
+        &self,
         prev: &BodyPose,
         last: Option<&LastSubstep>,
         index: Option<usize>,
         command: &Vector6<f64>,
     ) -> BodyPose {
-        let by_secant = predicted_start(prev, last, command);
-        self.predicted = match index {
-            Some(0) if by_secant.is_none() => self.predict(prev, 0, command),
-            Some(i) if i > 0 && self.repeating => self.predict(prev, i, command),
-            _ => None,
-        };
-        self.predicted.or(by_secant).unwrap_or(*prev)
+        index
+            .and_then(|i| self.repeat(prev, i, command))
+            .or_else(|| predicted_start(prev, last, command))
+            .unwrap_or(*prev)
     }
 
-    /// The newest remembered answer of `index` about the way of `command`, applied at `prev`
-    /// and scaled by the command's projection on it.
-    fn predict(&self, prev: &BodyPose, index: usize, command: &Vector6<f64>) -> Option<BodyPose> {
+    /// Where the remembered `index`-th sub-step with this command from this pose ended.
+    fn repeat(&self, prev: &BodyPose, index: usize, command: &Vector6<f64>) -> Option<BodyPose> {
+        let tolerance = REPEAT_TOLERANCE * twist_length(command);
         self.entries
             .iter()
-            .filter(|a| a.index == index)
-            .find_map(|a| fraction_along(&a.command, command).map(|f| apply_twist(prev, &a.response, f)))
+            .find(|a| {
+                a.index == index
+                    && twist_length(&(a.command - command)) <= tolerance
+                    && twist_length(&twist_between(&a.from, prev)) <= tolerance
+            })
+            .map(|a| a.to)
     }
 
-    /// Records the solved sub-step that [`Answers::start`] last placed: the `index`-th of its
-    /// motion (`None`: a half of a halved one, not remembered), commanded by `command`, from
-    /// `from` to the equilibrium `to`. It replaces the answer of that index and direction, or the
-    /// oldest when [`ANSWERS_KEPT`] are kept.
+    /// Records a solved sub-step: the `index`-th of its motion (`None`: a half of a halved one,
+    /// not remembered), commanded by `command`, from `from` to the equilibrium `to`. It replaces
+    /// the remembered sub-step of that index and direction, or the oldest when [`ANSWERS_KEPT`]
+    /// are kept.
     pub fn remember(&mut self, index: Option<usize>, command: Vector6<f64>, from: &BodyPose, to: &BodyPose) {
-        self.repeating = self.predicted.take().is_some_and(|p| {
-            let miss = twist_between(&p, to);
-            let length = |t: &Vector6<f64>| t.fixed_rows::<3>(0).norm() + MOMENT_SCALE_M * t.fixed_rows::<3>(3).norm();
-            length(&miss) <= REPEAT_TOLERANCE * length(&command)
-        });
         let Some(index) = index else { return };
         let same = self.entries.iter().position(|a| a.index == index && fraction_along(&a.command, &command).is_some());
         match same {
@@ -451,7 +447,7 @@ impl Answers {
             }
             None => {}
         }
-        self.entries.insert(0, Answer { index, command, response: twist_between(from, to) });
+        self.entries.insert(0, Answer { index, from: *from, command, to: *to });
     }
 }
 
@@ -668,63 +664,55 @@ mod tests {
         assert_eq!(predicted_start(&prev, Some(&still), &down), None);
     }
 
-    fn twist_norm(t: &Vector6<f64>) -> f64 {
-        t.norm()
+    fn close(a: &BodyPose, b: &BodyPose) -> bool {
+        twist_length(&twist_between(a, b)) < 1e-15
     }
 
     #[test]
-    fn a_reversal_starts_as_the_peg_answered_the_last_motion_that_way() {
+    fn a_repeated_sub_step_starts_where_it_ended_last_time() {
         let x_plus = command([2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
         let x_minus = -x_plus;
         let a = pose([0.0, 0.0, -1e-3], [0.0, 0.0, 0.0]);
         let b = pose([2e-4, 0.0, -1e-3], [0.0, 1e-3, 0.0]);
         let mut answers = Answers::default();
-        // Nothing remembered: where the peg is.
-        assert_eq!(answers.start(&b, None, Some(0), &x_minus), b);
-        answers.remember(Some(0), x_minus, &b, &a);
-        // X+ from a, then X- again: the last sub-step (X+) does not predict it, the remembered X-
-        // does, scaled by the projection (a half step: half the answer).
         let last = LastSubstep { from: a, command: x_plus };
-        let start = answers.start(&b, Some(&last), Some(0), &(x_minus * 0.5));
-        let expected = apply_twist(&b, &twist_between(&b, &a), 0.5);
-        assert!(twist_norm(&twist_between(&start, &expected)) < 1e-15);
-        // An index without an answer, or a half of a halved sub-step: the secant predictor's
-        // answer (here none: where the peg is).
-        assert_eq!(answers.start(&b, Some(&last), Some(3), &x_minus), b);
+        // Nothing remembered: the secant predictor (here: X- does not continue X+, so where the
+        // peg is).
+        assert_eq!(answers.start(&b, Some(&last), Some(0), &x_minus), b);
+        answers.remember(Some(0), x_minus, &b, &a);
+        // The same sub-step from the same pose: where it ended.
+        assert!(close(&answers.start(&b, Some(&last), Some(0), &x_minus), &a));
+        // From a pose 10 nm away (4e-5 of the command): still the same sub-step.
+        let near = pose([2.0001e-4, 0.0, -1e-3], [0.0, 1e-3, 0.0]);
+        assert!(close(&answers.start(&near, Some(&last), Some(0), &x_minus), &a));
+        // From 100 nm away (4e-4), another index, a half of a halved sub-step, or a command 4e-4
+        // off: not a repeat.
+        let far = pose([2.001e-4, 0.0, -1e-3], [0.0, 1e-3, 0.0]);
+        assert_eq!(answers.start(&far, Some(&last), Some(0), &x_minus), far);
+        assert_eq!(answers.start(&b, Some(&last), Some(1), &x_minus), b);
         assert_eq!(answers.start(&b, Some(&last), None, &x_minus), b);
-        // A motion that continues the last one keeps the secant predictor.
-        let continuing = answers.start(&b, Some(&last), Some(0), &x_plus);
-        assert_eq!(Some(continuing), predicted_start(&b, Some(&last), &x_plus));
+        let bent = command([-2.5e-4, 1e-7, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(answers.start(&b, Some(&last), Some(0), &bent), b);
         // A new trial forgets.
         answers.clear();
         assert_eq!(answers.start(&b, Some(&last), Some(0), &x_minus), b);
     }
 
     #[test]
-    fn a_later_sub_step_uses_its_answer_only_while_the_motion_repeats_the_remembered_one() {
-        let x_minus = command([-2.5e-4, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        let p0 = pose([2e-4, 0.0, -1e-3], [0.0, 0.0, 0.0]);
-        let p1 = pose([1.9e-4, 0.0, -1e-3], [0.0, 2e-4, 0.0]); // the reversal's first sub-step re-sticks
-        let p2 = pose([0.5e-4, 0.0, -1e-3], [0.0, 6e-4, 0.0]); // the second slides
+    fn a_repeat_comes_before_the_secant_prediction() {
+        let down = command([0.0, 0.0, -2.5e-4, 0.0, 0.0, 0.0]);
+        let p0 = pose([0.0, 0.0, -1e-3], [0.0, 0.0, 0.0]);
+        let p1 = pose([0.0, 0.0, -1.2e-3], [0.0, 2e-4, 0.0]);
+        let p2 = pose([1e-5, 0.0, -1.3e-3], [0.0, 6e-4, 0.0]);
         let mut answers = Answers::default();
-        answers.remember(Some(0), x_minus, &p0, &p1);
-        answers.remember(Some(1), x_minus, &p1, &p2);
-        let second = |answers: &mut Answers, from: &BodyPose, to: &BodyPose| {
-            let start = answers.start(from, None, Some(0), &x_minus);
-            answers.remember(Some(0), x_minus, from, to);
-            let last = LastSubstep { from: *from, command: x_minus };
-            (start, answers.start(to, Some(&last), Some(1), &x_minus))
-        };
-        // The first sub-step ends where its answer put it (within 1 % of the command): the
-        // second starts from its own answer, not from the first one's motion repeated.
-        let (start, next) = second(&mut answers, &p0, &p1);
-        assert_eq!(start, p1);
-        assert!(twist_norm(&twist_between(&next, &p2)) < 1e-15);
-        // It ends 10 um (4 % of the command) away: the secant predictor instead.
-        let off = pose([1.8e-4, 0.0, -1e-3], [0.0, 2e-4, 0.0]);
-        let (_, next) = second(&mut answers, &p0, &off);
-        let last = LastSubstep { from: p0, command: x_minus };
-        assert_eq!(Some(next), predicted_start(&off, Some(&last), &x_minus));
+        let last = LastSubstep { from: p0, command: down };
+        // The secant predictor would move the peg on as the last sub-step did...
+        let secant = predicted_start(&p1, Some(&last), &down).unwrap();
+        assert!(!close(&secant, &p2));
+        assert!(close(&answers.start(&p1, Some(&last), Some(1), &down), &secant));
+        // ...but this sub-step from p1 was solved before and ended at p2.
+        answers.remember(Some(1), down, &p1, &p2);
+        assert!(close(&answers.start(&p1, Some(&last), Some(1), &down), &p2));
     }
 
     #[test]
@@ -737,19 +725,19 @@ mod tests {
         };
         let moved = |d: f64| pose([d, 0.0, -1e-3], [0.0, 0.0, 0.0]);
         let mut answers = Answers::default();
-        // The same direction and index twice: the newer answer replaces the older.
+        // The same direction and index twice: the newer replaces the older.
         answers.remember(Some(0), axis(0), &from, &moved(1e-5));
         answers.remember(Some(0), axis(0), &from, &moved(2e-5));
         assert_eq!(answers.entries.len(), 1);
-        assert!(twist_norm(&twist_between(&answers.start(&from, None, Some(0), &axis(0)), &moved(2e-5))) < 1e-15);
-        // Twelve directions and then a thirteenth answer: the oldest (the first direction) goes.
+        assert!(close(&answers.start(&from, None, Some(0), &axis(0)), &moved(2e-5)));
+        // Twelve directions and then a thirteenth sub-step: the oldest (the first direction) goes.
         for i in 1..12 {
             answers.remember(Some(0), axis(i), &from, &moved(1e-6 * i as f64));
         }
         assert_eq!(answers.entries.len(), ANSWERS_KEPT);
         answers.remember(Some(1), axis(1), &from, &moved(3e-5));
         assert_eq!(answers.entries.len(), ANSWERS_KEPT);
-        assert_eq!(answers.start(&from, None, Some(0), &axis(0)), from, "the oldest answer was forgotten");
-        assert_ne!(answers.start(&from, None, Some(0), &axis(1)), from);
+        assert_eq!(answers.start(&from, None, Some(0), &axis(0)), from, "the oldest was forgotten");
+        assert!(close(&answers.start(&from, None, Some(0), &axis(1)), &moved(1e-6)));
     }
 }

@@ -49,16 +49,16 @@
 //!
 //! What campaigns pay is measured by [`replay`] (`benches/replay.rs`, `blindfold sim bench`):
 //! the motions of recorded Table 1 and random campaigns replayed through the cell. There a motion
-//! costs about 0.034 ms on average (about 29,000 motions per second on one core of a 2-core Xeon,
-//! `blindfold sim bench --passes 3`; median 5 us), dominated by the one-point contact steps,
+//! costs about 0.058 ms on average (about 17,000 motions per second on one core of a 2-core Xeon,
+//! `blindfold sim bench --passes 3`; median 4 us), dominated by the one-point contact steps,
 //! because the controller drives the peg into states where the equilibrium is hard: on the
-//! recorded set a sub-step takes 4 Newton iterations on average and a motion about 22 contact
+//! recorded set a sub-step takes 6 Newton iterations on average and a motion about 39 contact
 //! evaluations (about 1.5 us each); the expensive sub-steps are those whose first exact-law
-//! attempt fails and that go through the fallback or are halved (see [`equilibrium`]). With the
-//! robot's positioning noise (0.03 mm) no motion repeats an earlier one exactly, fewer sub-steps
-//! start from a remembered answer, and a motion costs about 63 evaluations (about 11,000 motions
-//! per second).
-//!
+//! attempt fails and that go through the fallback or are halved (see [`equilibrium`]). The
+//! recorded failures are limit cycles, whose repeated sub-steps start where they ended the last
+//! time round; the default controller's campaigns do not cycle and run at about 18,500 motions
+//! per second.
+
 //! An evaluation is kept cheap by the analytic distance fields and by broad phases that skip,
 //! without computing a distance, levels of samples above the block or clear of the wall, and
 //! chunks of eight samples (peg rings, the rim, the face, the hole's edge) whose position is

@@ -115,9 +115,9 @@ fn a_motion_that_changes_nothing_costs_one_contact_evaluation() {
 #[test]
 fn a_cycle_of_motions_in_contact_costs_about_one_evaluation_per_sub_step_once_it_repeats() {
     // X+/X- in contact, as a controller's 2-cycle does: the first reversals have no prediction
-    // and take Newton iterations; from the second cycle on each sub-step starts from the peg's
-    // remembered answer to the same sub-step of the last motion that way, which is where it
-    // ends, so it converges at (or one step after) its first evaluation.
+    // and take Newton iterations; once the cycle repeats, each sub-step starts from the same pose
+    // as last time round and starts where it ended then, so it converges at (or one step after)
+    // its first evaluation.
     let steps = StepSizes::new(0.5e-3, 0.5f64.to_radians()).unwrap();
     for (geometry, dx_m, dy_m) in
         [(blindfold_core::Geometry::Circular, -0.8e-3, -0.4e-3), (blindfold_core::Geometry::Square, 0.5e-3, 0.3e-3)]

@@ -353,7 +353,7 @@ pub struct CampaignRecord {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub run: Option<RunInfo>,
     /// `insertions_completed` of the EKB file the campaign started from (0 for a new file); absent for a
-    /// campaign without an EKB file. With it, a record written after every insertion tells `campaign --resume`
+    /// campaign without an EKB file. With it, a record saved along the way tells `campaign --resume`
     /// which state of the EKB file it belongs with.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ekb_insertions_at_start: Option<usize>,

@@ -1,5 +1,5 @@
 //! Campaigns: a protocol of insertions run on a [`Workcell`], with the knowledge reset to the PKB
-//! where the protocol says and the EKB saved after every insertion.
+//! where the protocol says and the record and the EKB saved as the insertions finish.
 //!
 //! Protocols:
 //! - [`Protocol::table1`]: the paper's Table 1 ([`blindfold_core::paper::TABLE1`]): 22 insertions
@@ -152,15 +152,16 @@ impl Default for RandomSpec {
 pub struct CampaignOptions {
     /// Seed of the run (each trial's seed derives from it, [`trial_seed`]).
     pub seed: u64,
-    /// Persist the EKB here after every insertion; loaded at start when it exists (and refused
+    /// Persist the EKB here as the insertions finish ([`run_campaign`]); loaded at start when it exists (and refused
     /// when it was built with other network or scaling parameters than `cfg`'s).
     pub ekb: Option<PathBuf>,
     /// How the campaign is run (tool, command line, configurations): copied into the record and
     /// into every EKB saved. With [`RunInfo::deterministic`] the insertions are recorded without
     /// their timings, in the records saved along the way too.
     pub run: Option<RunInfo>,
-    /// Persist the campaign record here after every insertion (atomically, with the insertions finished so
-    /// far), so that a kill or a cell failure keeps every finished insertion.
+    /// Persist the campaign record here as the insertions finish (atomically, with the insertions finished
+    /// so far; [`run_campaign`] says when), so that a cell failure keeps every finished insertion and a kill
+    /// all but the last few.
     pub record: Option<PathBuf>,
     /// Continue the killed campaign that `record` and `ekb` hold instead of starting a new one (both needed).
     pub resume: bool,
@@ -259,9 +260,11 @@ struct Resumed {
 
 /// Reads the record and the EKB of a killed campaign and checks that they belong together and to `protocol`.
 ///
-/// Saves go record first, then EKB. A kill between the two leaves a record one insertion ahead of the EKB:
-/// that insertion is dropped from the record and run again from the EKB, which gives the same insertion (the
-/// trial's seed and the knowledge it starts from are the same).
+/// Saves go record first, then EKB, at the same checkpoints ([`Checkpoints`]). A kill between the two leaves
+/// a record ahead of the EKB by the insertions finished since the checkpoint before: those are dropped from
+/// the record and run again from the EKB, which gives the same insertions (each trial's seed and the
+/// knowledge it starts from are the same). An EKB ahead of the record, or behind it by more than it holds,
+/// belongs to another campaign.
 fn resume_from(cfg: &NncConfig, protocol: &Protocol, options: &CampaignOptions) -> Result<Resumed, CampaignError> {
     let (Some(record_path), Some(ekb_path)) = (&options.record, &options.ekb) else {
         return Err(ResumeError::MissingFiles.into());
@@ -310,10 +313,9 @@ fn resume_from(cfg: &NncConfig, protocol: &Protocol, options: &CampaignOptions) 
     let mismatch = ResumeError::Mismatch { ekb: ekb_done, start, done };
     let behind = start.checked_add(done).and_then(|d| d.checked_sub(ekb_done));
     match behind {
-        Some(0) => {}
-        Some(1) => {
-            let dropped = record.insertions.pop().ok_or(mismatch)?;
-            let keep = record.learned.len().saturating_sub(dropped.new_patterns);
+        Some(n) if n <= done => {
+            let dropped: usize = record.insertions.drain(done - n..).map(|i| i.new_patterns).sum();
+            let keep = record.learned.len().saturating_sub(dropped);
             record.learned.truncate(keep);
         }
         _ => return Err(mismatch.into()),
@@ -370,8 +372,10 @@ fn same_json(a: &serde_json::Value, b: &serde_json::Value) -> bool {
 /// built with other network or scaling parameters than `cfg`'s ([`Ekb::check_config`]), is an
 /// error and is left untouched.
 ///
-/// After every insertion the record (`options.record`) and then the EKB (`options.ekb`) are saved
-/// atomically: a kill or a cell failure loses at most the insertion in progress. With
+/// The record (`options.record`) and then the EKB (`options.ekb`) are saved atomically after the
+/// insertions (after an insertion when four times as long as the last save took has passed since it: after
+/// every one unless saves would take more than a fifth of the time, as in a long simulated campaign), after the last, and before a failure is returned: a cell failure loses
+/// at most the insertion in progress, a kill at most those since the last save. With
 /// `options.resume` the campaign goes on from the insertion after the last one both files hold,
 /// and ends with the record and the EKB an uninterrupted run would have written (timings apart):
 /// it keeps the run information of the campaign it continues ([`CampaignRecord::run`], also
@@ -409,6 +413,19 @@ pub fn run_campaign<C: Workcell>(
     };
     // The run as recorded (a resumed campaign's is that of the campaign it continues).
     let deterministic = record.run.as_ref().is_some_and(|r| r.deterministic);
+    // Record first, then EKB: `resume_from` knows how to go on from a kill between the two.
+    let save = |record: &CampaignRecord, kb: &Knowledge, completed: usize| -> Result<(), CampaignError> {
+        if let Some(path) = &options.record {
+            save_record(record, path)?;
+        }
+        if let Some(path) = &options.ekb {
+            Ekb::new(completed, kb.clone(), cfg).with_run(record.run.clone()).save(path)?;
+        }
+        Ok(())
+    };
+    let mut checkpoints = Checkpoints::new();
+    // The knowledge after the last finished insertion while the files do not hold it yet.
+    let mut unsaved: Option<Knowledge> = None;
     for (i, plan) in protocol.insertions.iter().enumerate().skip(first) {
         let mut kb = match (knowledge.take(), plan.start, i) {
             // The first insertion starts from a loaded EKB (a resumed campaign's first insertion too: its
@@ -423,11 +440,24 @@ pub fn run_campaign<C: Workcell>(
             plan.offset_deg,
             trial_seed(options.seed, plan.index),
         );
-        cell.begin_trial(&setup).map_err(|source| CampaignError::Setup { index: plan.index, source })?;
         let meta =
             InsertionMeta { index: plan.index, geometry: plan.geometry, learning: plan.learning, seed: setup.seed };
         let link_before = cell.link_stats();
-        let run = controller.insert(cell, &mut kb, &meta)?;
+        let outcome = cell
+            .begin_trial(&setup)
+            .map_err(|source| CampaignError::Setup { index: plan.index, source })
+            .and_then(|()| Ok(controller.insert(cell, &mut kb, &meta)?));
+        let run = match outcome {
+            Ok(run) => run,
+            Err(e) => {
+                // A cell failure keeps every finished insertion: the files get what they do not hold yet
+                // (a failure to write them is the error then).
+                if let Some(k) = unsaved.take() {
+                    save(&record, &k, completed)?;
+                }
+                return Err(e);
+            }
+        };
         record.learned.extend(run.learned.iter().cloned());
         let mut insertion = run.into_record(plan.offset_mm, plan.offset_deg, cell.ground_truth());
         insertion.link = cell.link_stats().map(|after| after.since(&link_before.unwrap_or_default()));
@@ -437,12 +467,13 @@ pub fn run_campaign<C: Workcell>(
         }
         completed = completed.checked_add(1).ok_or(CampaignError::CounterOverflow(completed))?;
         record.insertions.push(insertion);
-        // Record first, then EKB: `resume_from` knows how to go on from a kill between the two.
-        if let Some(path) = &options.record {
-            save_record(&record, path)?;
-        }
-        if let Some(path) = &options.ekb {
-            Ekb::new(completed, kb.clone(), cfg).with_run(record.run.clone()).save(path)?;
+        if i + 1 == protocol.insertions.len() || checkpoints.due() {
+            let started = std::time::Instant::now();
+            save(&record, &kb, completed)?;
+            checkpoints.saved(started);
+            unsaved = None;
+        } else if options.record.is_some() || options.ekb.is_some() {
+            unsaved = Some(kb.clone());
         }
         if let Some(last) = record.insertions.last() {
             progress(last);
@@ -452,10 +483,69 @@ pub fn run_campaign<C: Workcell>(
     Ok(record)
 }
 
+/// How many times as long as a save took must pass before the next one: the saves take at most a fifth of
+/// a campaign's time.
+const SAVE_INTERVAL_FACTOR: u32 = 4;
+
+/// When a campaign saves its record and EKB ([`run_campaign`]): after an insertion when at least
+/// [`SAVE_INTERVAL_FACTOR`] times as long as the last save took has passed since it ended, after the last
+/// insertion, and before a failure is returned.
+///
+/// Why not after every insertion: each save rewrites the whole record, which grows with the insertions (a
+/// 55-motion insertion is about 67 kB of pretty JSON), so saving after each one made a simulated campaign
+/// quadratic: 300 random insertions took 8.9 s with `--json` and 1.2 s without. On a real cell an insertion
+/// takes seconds and a save milliseconds, so this still saves after every insertion; in the simulator a kill
+/// loses at most the insertions of the last few tenths of a second, which `--resume` runs again.
+#[derive(Debug)]
+struct Checkpoints {
+    /// When the last save ended (the campaign's start before the first).
+    last_end: std::time::Instant,
+    last_cost: std::time::Duration,
+}
+
+impl Checkpoints {
+    fn new() -> Self {
+        Checkpoints { last_end: std::time::Instant::now(), last_cost: std::time::Duration::ZERO }
+    }
+
+    fn due(&self) -> bool {
+        save_due(self.last_end.elapsed(), self.last_cost)
+    }
+
+    /// A save that began at `started` has just ended.
+    fn saved(&mut self, started: std::time::Instant) {
+        self.last_end = std::time::Instant::now();
+        self.last_cost = self.last_end - started;
+    }
+}
+
+/// Whether a save is due `since_last` after the last one ended, which took `last_cost`.
+fn save_due(since_last: std::time::Duration, last_cost: std::time::Duration) -> bool {
+    since_last >= last_cost.saturating_mul(SAVE_INTERVAL_FACTOR)
+}
+
 /// Writes `record` as pretty JSON, atomically and durably (what `campaign --json` writes).
 pub fn save_record(record: &CampaignRecord, path: &std::path::Path) -> Result<(), CampaignError> {
     let write = |source| CampaignError::WriteRecord { path: path.to_path_buf(), source };
     let text = serde_json::to_string_pretty(record).map_err(|e| write(std::io::Error::other(e)))? + "\n";
     blindfold_durable::remove_stale_temporaries(path).map_err(write)?;
     blindfold_durable::write_atomic(path, text.as_bytes()).map_err(write)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_save_is_due_once_four_times_the_last_save_has_passed() {
+        use std::time::Duration;
+        let ms = Duration::from_millis;
+        assert!(save_due(ms(0), ms(0)), "the first insertion is saved at once");
+        assert!(!save_due(ms(3), ms(1)));
+        assert!(save_due(ms(4), ms(1)));
+        // A real cell: seconds per insertion, milliseconds per save: after every insertion.
+        assert!(save_due(Duration::from_secs(5), ms(20)));
+        // A long simulated campaign: a 60 ms save, 3 ms insertions: about every 80th.
+        assert!(!save_due(ms(3 * 79), ms(60)) && save_due(ms(3 * 80), ms(60)));
+    }
 }

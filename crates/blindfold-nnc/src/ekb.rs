@@ -1,4 +1,4 @@
-//! The enhanced knowledge base on disk: saved after every insertion, atomically, with a schema
+//! The enhanced knowledge base on disk: saved as a campaign's insertions finish, atomically, with a schema
 //! version and a checksum; loaded at start; never overwritten when corrupt; refused when the
 //! configuration would use it with other parameters than it was built with.
 //!

@@ -37,8 +37,8 @@
 //!   through the traits, each pattern being the first reading in which the constraint answers a
 //!   primitive motion with 0.05 of the range; `data/pkb.json`, made on the default simulator, is
 //!   embedded ([`Pkb::shipped`]).
-//! - **EKB** ([`ekb`]): the pairs with provenance and the trained network, saved atomically after
-//!   every insertion with a schema version and a CRC-32; a corrupt file is an error and is never
+//! - **EKB** ([`ekb`]): the pairs with provenance and the trained network, saved atomically as the
+//!   insertions finish ([`run_campaign`]) with a schema version and a CRC-32; a corrupt file is an error and is never
 //!   overwritten.
 //! - **Configuration** ([`config`]): TOML, unknown keys rejected, validated into [`NncConfig`];
 //!   `configs/default.toml` documents every key.

@@ -1,4 +1,4 @@
-//! What a campaign keeps on disk: the record and the EKB after every insertion, resuming from them at every
+//! What a campaign keeps on disk: the record and the EKB as the insertions finish, resuming from them at every
 //! point a kill can leave, and counters that cannot overflow.
 
 use blindfold_core::record::{CampaignRecord, RunInfo};
@@ -30,8 +30,9 @@ fn read_record(path: &Path) -> CampaignRecord {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-/// A kill after insertion `k`'s record and EKB were saved, or between the two saves (the record one ahead),
-/// resumes to exactly the uninterrupted run, for every `k`.
+/// A kill after insertion `k`'s record and EKB were saved, or between the two saves of a later checkpoint
+/// (the record one, two or three insertions ahead of the EKB), resumes to exactly the uninterrupted run, for
+/// every `k`.
 #[test]
 fn resuming_from_every_point_a_kill_can_leave_gives_the_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -43,15 +44,16 @@ fn resuming_from_every_point_a_kill_can_leave_gives_the_uninterrupted_run() {
     assert_eq!(without_timings(read_record(&ref_rec)), without_timings(reference.clone()), "the record on disk");
     assert_eq!(reference.ekb_insertions_at_start, Some(0));
     for k in 0..protocol.insertions.len() {
-        for record_ahead in [false, true] {
+        for record_ahead in (0..=3).filter(|a| k + a <= protocol.insertions.len()) {
             let (ekb, rec) = (dir.path().join(format!("ekb-{k}-{record_ahead}.json")), dir.path().join("rec.json"));
             // Stop after insertion k (record and EKB saved), by running the first k insertions.
             let head = Protocol { name: protocol.name.clone(), insertions: protocol.insertions[..k].to_vec() };
             run_campaign(&mut cell(), &cfg, &pkb, &head, &options(11, &ekb, &rec, false), |_| {}).unwrap();
-            if record_ahead {
-                // Killed between the record and the EKB save of insertion k + 1: the record holds it, the EKB not.
+            if record_ahead > 0 {
+                // Killed between the record and the EKB save of the checkpoint after insertion k + record_ahead:
+                // the record holds those insertions, the EKB not.
                 let mut r = without_timings(reference.clone());
-                r.insertions.truncate(k + 1);
+                r.insertions.truncate(k + record_ahead);
                 let learned: usize = r.insertions.iter().map(|i| i.new_patterns).sum();
                 r.learned.truncate(learned);
                 std::fs::write(&rec, serde_json::to_string(&r).unwrap()).unwrap();

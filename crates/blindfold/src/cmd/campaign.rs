@@ -41,7 +41,7 @@ pub struct CampaignArgs {
     /// Seed of the run (trial noise; the random protocol's draws).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Persist the EKB here after every insertion (loaded at start when it exists).
+    /// Persist the EKB here as the insertions finish (loaded at start when it exists).
     #[arg(long, value_name = "FILE")]
     pub ekb: Option<PathBuf>,
     /// PKB file; the embedded default when absent.
@@ -50,7 +50,8 @@ pub struct CampaignArgs {
     /// Controller configuration (TOML).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
-    /// Write the campaign record (JSON), after every insertion (a killed campaign keeps what it finished).
+    /// Write the campaign record (JSON) as the insertions finish: after every one unless the saves would
+    /// take more than a fifth of the time (a killed campaign keeps what it saved; `--resume` goes on).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Continue a killed campaign from its record (`--json`) and EKB (`--ekb`), with the same protocol
@@ -132,7 +133,7 @@ pub fn run(args: CampaignArgs) -> anyhow::Result<()> {
     // The files first: a reader that closes stdout early (`| head`) must not cost the record or the report.
     let mut wrote = Vec::new();
     if let Some(path) = &args.json {
-        // Written by the campaign after every insertion; once more here for a campaign of no insertions.
+        // Written by the campaign as the insertions finish; once more here for a campaign of no insertions.
         if record.insertions.is_empty() {
             blindfold_nnc::save_record(&record, path)?;
         }

@@ -689,6 +689,9 @@ mod tests {
         // off: not a repeat.
         let far = pose([2.001e-4, 0.0, -1e-3], [0.0, 1e-3, 0.0]);
         assert_eq!(answers.start(&far, Some(&last), Some(0), &x_minus), far);
+        // Turned by 1e-5 rad (0.1 um at the 0.01 m lever, 4e-4 of the command): not a repeat either.
+        let turned = pose([2e-4, 0.0, -1e-3], [0.0, 1.01e-3, 0.0]);
+        assert_eq!(answers.start(&turned, Some(&last), Some(0), &x_minus), turned);
         assert_eq!(answers.start(&b, Some(&last), Some(1), &x_minus), b);
         assert_eq!(answers.start(&b, Some(&last), None, &x_minus), b);
         let bent = command([-2.5e-4, 1e-7, 0.0, 0.0, 0.0, 0.0]);

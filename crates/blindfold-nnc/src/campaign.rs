@@ -152,8 +152,9 @@ impl Default for RandomSpec {
 pub struct CampaignOptions {
     /// Seed of the run (each trial's seed derives from it, [`trial_seed`]).
     pub seed: u64,
-    /// Persist the EKB here as the insertions finish ([`run_campaign`]); loaded at start when it exists (and refused
-    /// when it was built with other network or scaling parameters than `cfg`'s).
+    /// Persist the EKB here as the insertions finish ([`run_campaign`] says when); loaded at start
+    /// when it exists (and refused when it was built with other network or scaling parameters than
+    /// `cfg`'s).
     pub ekb: Option<PathBuf>,
     /// How the campaign is run (tool, command line, configurations): copied into the record and
     /// into every EKB saved. With [`RunInfo::deterministic`] the insertions are recorded without
@@ -372,10 +373,11 @@ fn same_json(a: &serde_json::Value, b: &serde_json::Value) -> bool {
 /// built with other network or scaling parameters than `cfg`'s ([`Ekb::check_config`]), is an
 /// error and is left untouched.
 ///
-/// The record (`options.record`) and then the EKB (`options.ekb`) are saved atomically after the
-/// insertions (after an insertion when four times as long as the last save took has passed since it: after
-/// every one unless saves would take more than a fifth of the time, as in a long simulated campaign), after the last, and before a failure is returned: a cell failure loses
-/// at most the insertion in progress, a kill at most those since the last save. With
+/// The record (`options.record`) and then the EKB (`options.ekb`) are saved atomically after an
+/// insertion when four times as long as the last save took has passed since it (after every one
+/// unless saves would take more than a fifth of the time, as in a long simulated campaign), after
+/// the last, and before a failure is returned: a cell failure loses at most the insertion in
+/// progress, a kill at most those since the last save. With
 /// `options.resume` the campaign goes on from the insertion after the last one both files hold,
 /// and ends with the record and the EKB an uninterrupted run would have written (timings apart):
 /// it keeps the run information of the campaign it continues ([`CampaignRecord::run`], also

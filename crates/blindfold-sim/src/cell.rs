@@ -181,7 +181,7 @@ pub struct SimCell {
     target: BodyPose,
     /// The last solved sub-step since the peg was placed: the solver's secant predictor.
     last_substep: Option<LastSubstep>,
-    /// How the peg answered earlier motions' sub-steps since it was placed: the second predictor.
+    /// The sub-steps solved since the peg was placed: one that repeats starts where it ended.
     answers: Answers,
     /// Commanded pose as the robot believes it, world frame.
     commanded: BodyPose,

@@ -306,7 +306,8 @@ const MAX_TURN_FROM_LAST: f64 = 0.5;
 /// halved sub-step, the next sub-step of a repeated motion) or close to its direction (the same
 /// motion again, with the robot's positioning noise: [`MAX_TURN_FROM_LAST`]), the peg is assumed
 /// to move again as it just did, scaled by the command's projection on the last one; otherwise
-/// `None`, and the sub-step starts from a remembered answer ([`Answers`]) or where the peg is.
+/// `None`, and the sub-step starts where the peg is. (A sub-step that repeats one solved before
+/// starts where that one ended instead: [`Answers`].)
 ///
 /// Why it matters: at `prev` every sliding contact sits exactly on its friction cone (its anchor
 /// was dragged there when the sub-step was committed), the kink of the friction law, so the
@@ -338,7 +339,9 @@ fn fraction_along(last: &Vector6<f64>, command: &Vector6<f64>) -> Option<f64> {
 }
 
 /// How many sub-steps [`Answers`] keeps: one per direction and index within a motion (a full
-/// primitive step is two sub-steps at the default `max_substep_m`); beyond that the oldest go.
+/// primitive step is two sub-steps at the default `max_substep_m`), so a cycle through six
+/// directions; beyond that the oldest go. On the replay 4, 12 and 24 give the same runs: its
+/// cycles span at most three motions.
 const ANSWERS_KEPT: usize = 12;
 
 /// How close a sub-step's start pose and command must be to a remembered one's for it to be the

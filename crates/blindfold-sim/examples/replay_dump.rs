@@ -20,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Ok(w) => w.components().iter().map(|v| format!("{v:.17e}")).collect::<Vec<_>>().join(" "),
                 Err(e) => format!("error {e}"),
             };
-            println!("{} {} {} {state} {reading}", seq.label, s.index, s.motion.name());
+            println!("{} {} {} {state} {reading}", seq.label, s.index, s.motion);
         })?;
     }
     Ok(())

@@ -56,8 +56,9 @@
 //! evaluations (about 1.5 us each); the expensive sub-steps are those whose first exact-law
 //! attempt fails and that go through the fallback or are halved (see [`equilibrium`]). The
 //! recorded failures are limit cycles, whose repeated sub-steps start where they ended the last
-//! time round; the default controller's campaigns do not cycle and run at about 18,500 motions
-//! per second.
+//! time round. Campaigns of today's default controller do not cycle; recorded and replayed
+//! ([`replay::recorded_default`], `blindfold sim bench --set default`) they run at about 25,000
+//! motions per second.
 
 //! An evaluation is kept cheap by the analytic distance fields and by broad phases that skip,
 //! without computing a distance, levels of samples above the block or clear of the wall, and

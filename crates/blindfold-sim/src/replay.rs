@@ -18,16 +18,58 @@
 //! # File format
 //! Text, one insertion per line, `#` starts a comment line:
 //! `label geometry dx_mm dy_mm drz_deg trial_seed outcome motion...`, motions by the paper's
-//! names (`Z-`, `Rx+`...), `M*n` for `n` repetitions of `M`.
+//! names (`Z-`, `Rx+`...), `M/k` for `M` at `1/k` of the primitive step (the default
+//! controller's bisected steps: `X+/2`, `Y-/8`), `M*n` for `n` repetitions of `M` (`X+/2*3`).
+//!
+//! Two sets are embedded: [`recorded`], the first landing's controller (the benchmark:
+//! its limit cycles and failures), and [`recorded_default`], today's default controller
+//! (`benches/data/replay-default.txt`, written by the `blindfold-nnc` example `replay_record`
+//! from campaign records): what users run.
 
 use crate::{SimCell, SimConfig, SimError, SolverStats};
 use blindfold_core::{
-    CellError, ContactState, ForceSensor, Geometry, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell, Wrench,
+    CellError, ContactState, ForceSensor, Geometry, PoseIncrement, PrimitiveMotion, Robot, StepSizes, TrialSetup,
+    Workcell, Wrench,
 };
 use std::time::{Duration, Instant};
 
 /// The recorded campaigns, as text (see the [module docs](self) for the format).
 pub const RECORDED: &str = include_str!("../benches/data/replay.txt");
+
+/// Campaigns of today's default controller, as text (see the [module docs](self)).
+pub const RECORDED_DEFAULT: &str = include_str!("../benches/data/replay-default.txt");
+
+/// One recorded motion: a primitive at `1 / divisor` of the primitive step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordedMotion {
+    /// The primitive.
+    pub motion: PrimitiveMotion,
+    /// The step is the primitive step over this (1 for a whole step).
+    pub divisor: u32,
+}
+
+impl RecordedMotion {
+    /// A whole primitive step.
+    pub fn whole(motion: PrimitiveMotion) -> Self {
+        RecordedMotion { motion, divisor: 1 }
+    }
+
+    /// The increment to command, SI: the primitive's, scaled as the controller scales a
+    /// fraction of it (`PoseIncrement::scaled`).
+    pub fn increment(&self, steps: &StepSizes) -> PoseIncrement {
+        let inc = self.motion.increment(steps);
+        if self.divisor == 1 { inc } else { inc.scaled(1.0 / f64::from(self.divisor)) }
+    }
+}
+
+impl std::fmt::Display for RecordedMotion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.divisor {
+            1 => write!(f, "{}", self.motion.name()),
+            k => write!(f, "{}/{k}", self.motion.name()),
+        }
+    }
+}
 
 /// The step sizes the campaigns were recorded with: 0.5 mm and 0.5 degree (the controller's
 /// defaults).
@@ -45,7 +87,7 @@ pub struct Sequence {
     /// The campaign's outcome (`inserted`, `step-budget-exhausted`...), as recorded.
     pub outcome: String,
     /// The commanded motions, in order.
-    pub motions: Vec<PrimitiveMotion>,
+    pub motions: Vec<RecordedMotion>,
 }
 
 /// A line of a replay file that does not parse.
@@ -89,8 +131,15 @@ pub fn parse(text: &str) -> Result<Vec<Sequence>, ReplayParseError> {
                 Some((n, c)) => (n, c.parse::<usize>().map_err(|e| err(format!("repeat count in `{token}`: {e}")))?),
                 None => (token, 1),
             };
-            let m: PrimitiveMotion = name.parse().map_err(|e| err(format!("{e}")))?;
-            motions.extend(std::iter::repeat_n(m, count));
+            let (name, divisor) = match name.split_once('/') {
+                Some((n, k)) => match k.parse::<u32>() {
+                    Ok(k) if k >= 1 => (n, k),
+                    _ => return Err(err(format!("step divisor in `{token}` must be a whole number >= 1"))),
+                },
+                None => (name, 1),
+            };
+            let motion: PrimitiveMotion = name.parse().map_err(|e| err(format!("{e}")))?;
+            motions.extend(std::iter::repeat_n(RecordedMotion { motion, divisor }, count));
         }
         let setup = TrialSetup::from_mm_deg(geometry, [dx, dy], drz, seed);
         out.push(Sequence { label, setup, outcome, motions });
@@ -98,9 +147,14 @@ pub fn parse(text: &str) -> Result<Vec<Sequence>, ReplayParseError> {
     Ok(out)
 }
 
-/// The embedded recorded campaigns, parsed.
+/// The embedded recorded campaigns of the first landing's controller, parsed.
 pub fn recorded() -> Vec<Sequence> {
     parse(RECORDED).expect("the embedded replay file parses")
+}
+
+/// The embedded recorded campaigns of today's default controller, parsed.
+pub fn recorded_default() -> Vec<Sequence> {
+    parse(RECORDED_DEFAULT).expect("the embedded replay file parses")
 }
 
 /// One replayed motion, as [`replay`] reports it.
@@ -109,7 +163,7 @@ pub struct ReplayStep {
     /// Index of the motion in its sequence.
     pub index: usize,
     /// The motion.
-    pub motion: PrimitiveMotion,
+    pub motion: RecordedMotion,
     /// The reading after it (saturation is an error, as the sensor reports it).
     pub reading: Result<Wrench, CellError>,
     /// The contact state after it (ground truth).
@@ -310,6 +364,18 @@ mod tests {
     use super::*;
 
     #[test]
+    fn fractions_of_a_step_parse_print_and_scale() {
+        let s = parse("x square 0 0 0 1 inserted X+/2*2 Y-/8 Rz+\n").unwrap();
+        let m = &s[0].motions;
+        assert_eq!(m.len(), 4);
+        assert_eq!(m.iter().map(|r| r.to_string()).collect::<Vec<_>>(), ["X+/2", "X+/2", "Y-/8", "Rz+"]);
+        let steps = recorded_steps();
+        assert_eq!(m[0].increment(&steps), PrimitiveMotion::XPlus.increment(&steps).scaled(0.5));
+        assert_eq!(m[2].increment(&steps), PrimitiveMotion::YMinus.increment(&steps).scaled(0.125));
+        assert_eq!(m[3].increment(&steps), PrimitiveMotion::RzPlus.increment(&steps));
+    }
+
+    #[test]
     fn the_embedded_file_parses_with_every_geometry_and_failures() {
         let set = recorded();
         assert_eq!(set.len(), 52);
@@ -321,11 +387,33 @@ mod tests {
     }
 
     #[test]
+    fn the_default_controllers_file_parses_with_every_geometry_turns_and_bisected_steps() {
+        let set = recorded_default();
+        assert_eq!(set.len(), 82);
+        for g in Geometry::ALL {
+            assert!(set.iter().any(|s| s.setup.geometry == g), "{g}");
+        }
+        assert!(set.iter().all(|s| s.outcome == "inserted"), "the default controller inserted every one");
+        let all = || set.iter().flat_map(|s| s.motions.iter());
+        for k in [1, 2, 4, 8] {
+            assert!(all().any(|m| m.divisor == k), "a step of 1/{k}");
+        }
+        assert!(all().any(|m| m.motion == PrimitiveMotion::RzPlus || m.motion == PrimitiveMotion::RzMinus));
+        assert!(set.iter().any(|s| s.setup.drz_rad != 0.0), "turned pegs");
+    }
+
+    #[test]
     fn repeat_counts_expand() {
         let s = parse("# c\nx circular 1 -2 0.5 7 inserted Z-*3 Rx+\n").unwrap();
+        let w = RecordedMotion::whole;
         assert_eq!(
             s[0].motions,
-            [PrimitiveMotion::ZMinus, PrimitiveMotion::ZMinus, PrimitiveMotion::ZMinus, PrimitiveMotion::RxPlus]
+            [
+                w(PrimitiveMotion::ZMinus),
+                w(PrimitiveMotion::ZMinus),
+                w(PrimitiveMotion::ZMinus),
+                w(PrimitiveMotion::RxPlus)
+            ]
         );
         assert_eq!(s[0].setup.seed, 7);
         assert!((s[0].setup.dy_m + 2e-3).abs() < 1e-15);
@@ -339,6 +427,9 @@ mod tests {
             "x circular 0 0 0 -1 ok",
             "x circular 0 0 0 1 ok Q+",
             "x circular 0 0 0 1 ok Z-*x",
+            "x circular 0 0 0 1 ok X+/0",
+            "x circular 0 0 0 1 ok X+/-2",
+            "x circular 0 0 0 1 ok X+/half",
             "x circular 0",
         ] {
             let e = parse(&format!("# header\n{bad}\n")).unwrap_err();

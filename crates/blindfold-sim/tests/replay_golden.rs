@@ -33,7 +33,10 @@ fn replayed_campaigns_match_the_golden_readings() {
     for seq in recorded().iter().filter(|s| labels.contains(&s.label.as_str())) {
         replay(&mut cell, seq, &steps, |s| {
             let g = rows.next().expect("a golden row per motion");
-            assert_eq!((g[0], g[1].parse::<usize>().unwrap(), g[2]), (seq.label.as_str(), s.index, s.motion.name()));
+            assert_eq!(
+                (g[0], g[1].parse::<usize>().unwrap(), g[2]),
+                (seq.label.as_str(), s.index, s.motion.to_string().as_str())
+            );
             let state = serde_json::to_value(s.state).unwrap();
             assert_eq!(state.as_str().unwrap(), g[3], "{} motion {}", seq.label, s.index);
             match (&s.reading, g[4]) {

@@ -29,13 +29,30 @@ pub enum SimCommand {
     Bench(BenchArgs),
 }
 
+/// The recorded sets of `blindfold sim bench` (`blindfold_sim::replay`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ReplaySet {
+    /// The first landing's controller (`replay::recorded`).
+    FirstLanding,
+    /// Today's default controller (`replay::recorded_default`).
+    Default,
+    /// Both.
+    All,
+}
+
 /// Arguments of `blindfold sim bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
     /// Timed passes over the recorded set (after one warm-up pass); the medians are reported.
     #[arg(long, default_value_t = 5)]
     pub passes: usize,
-    /// Replay only the sequences whose label starts with this (`table1`, `random9`, `table1-3`).
+    /// Which recorded campaigns: the first landing's controller (`first-landing`: the speed
+    /// target's set, with its limit cycles and failures), today's default controller (`default`:
+    /// what users run), or both.
+    #[arg(long, value_enum, default_value_t = ReplaySet::FirstLanding)]
+    pub set: ReplaySet,
+    /// Replay only the sequences whose label starts with this (`table1`, `random9`, `table1-3`;
+    /// `default-random9` in the default set).
     #[arg(long)]
     pub only: Option<String>,
     /// Also replay at these sampling densities relative to the default (e.g. `0.5,2,4`): the
@@ -150,8 +167,13 @@ fn bench(a: BenchArgs) -> anyhow::Result<()> {
     use blindfold_sim::replay;
     // The campaigns ran with the sensor's noise: keep it (it costs a few draws per read).
     let base = config(&a.sim_config, true)?;
+    let set = match a.set {
+        ReplaySet::FirstLanding => replay::recorded(),
+        ReplaySet::Default => replay::recorded_default(),
+        ReplaySet::All => replay::recorded().into_iter().chain(replay::recorded_default()).collect(),
+    };
     let sequences: Vec<_> =
-        replay::recorded().into_iter().filter(|s| a.only.as_deref().is_none_or(|p| s.label.starts_with(p))).collect();
+        set.into_iter().filter(|s| a.only.as_deref().is_none_or(|p| s.label.starts_with(p))).collect();
     anyhow::ensure!(!sequences.is_empty(), "no recorded sequence is labelled {:?}", a.only.unwrap_or_default());
     let r = replay::bench(&base, &sequences, a.passes)?;
     println!(
@@ -337,9 +359,39 @@ mod tests {
     }
 
     #[test]
+    fn bench_replays_the_default_controllers_set_too() {
+        let cli =
+            Cli::try_parse_from(["blindfold", "bench", "--set", "default", "--only", "default-rz9-3", "--passes", "1"])
+                .unwrap();
+        match cli.cmd {
+            SimCommand::Bench(a) => {
+                assert_eq!(a.set, ReplaySet::Default);
+                bench(a).unwrap();
+            }
+            other => panic!("{other:?}"),
+        }
+        let first = BenchArgs {
+            passes: 1,
+            set: ReplaySet::FirstLanding,
+            only: Some("default-".into()),
+            density: vec![],
+            sim_config: None,
+        };
+        assert!(
+            bench(first).unwrap_err().to_string().contains("no recorded sequence"),
+            "not in the first landing's set"
+        );
+    }
+
+    #[test]
     fn bench_of_an_unknown_label_or_a_bad_density_is_an_error() {
-        let args =
-            |only: &str, density: Vec<f64>| BenchArgs { passes: 1, only: Some(only.into()), density, sim_config: None };
+        let args = |only: &str, density: Vec<f64>| BenchArgs {
+            passes: 1,
+            set: ReplaySet::FirstLanding,
+            only: Some(only.into()),
+            density,
+            sim_config: None,
+        };
         assert!(bench(args("no-such-label", vec![])).unwrap_err().to_string().contains("no recorded sequence"));
         assert!(bench(args("table1-3", vec![0.0])).unwrap_err().to_string().contains("must be > 0"));
     }

@@ -375,13 +375,15 @@ mod tests {
         assert_eq!(m[3].increment(&steps), PrimitiveMotion::RzPlus.increment(&steps));
     }
 
+    fn has_every_geometry(set: &[Sequence]) -> bool {
+        Geometry::ALL.iter().all(|&g| set.iter().any(|s| s.setup.geometry == g))
+    }
+
     #[test]
     fn the_embedded_file_parses_with_every_geometry_and_failures() {
         let set = recorded();
         assert_eq!(set.len(), 52);
-        for g in Geometry::ALL {
-            assert!(set.iter().any(|s| s.setup.geometry == g), "{g}");
-        }
+        assert!(has_every_geometry(&set));
         assert!(set.iter().any(|s| s.outcome != "inserted" && s.motions.len() == 300));
         assert_eq!(set[0].motions.len(), 55);
     }
@@ -390,9 +392,7 @@ mod tests {
     fn the_default_controllers_file_parses_with_every_geometry_turns_and_bisected_steps() {
         let set = recorded_default();
         assert_eq!(set.len(), 82);
-        for g in Geometry::ALL {
-            assert!(set.iter().any(|s| s.setup.geometry == g), "{g}");
-        }
+        assert!(has_every_geometry(&set));
         assert!(set.iter().all(|s| s.outcome == "inserted"), "the default controller inserted every one");
         let all = || set.iter().flat_map(|s| s.motions.iter());
         for k in [1, 2, 4, 8] {

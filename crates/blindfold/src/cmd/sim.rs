@@ -344,32 +344,27 @@ mod tests {
         }
     }
 
-    #[test]
-    fn bench_takes_a_label_prefix_and_a_density_list() {
-        let cli =
-            Cli::try_parse_from(["blindfold", "bench", "--only", "table1-3", "--density", "0.5,2", "--passes", "1"])
-                .unwrap();
-        match cli.cmd {
-            SimCommand::Bench(a) => {
-                assert_eq!((a.only.as_deref(), a.density.as_slice(), a.passes), (Some("table1-3"), &[0.5, 2.0][..], 1));
-                bench(a).unwrap();
-            }
+    /// `blindfold bench ARGS...` parsed.
+    fn bench_args(args: &[&str]) -> BenchArgs {
+        match Cli::try_parse_from(["blindfold", "bench"].iter().chain(args)).unwrap().cmd {
+            SimCommand::Bench(a) => a,
             other => panic!("{other:?}"),
         }
     }
 
     #[test]
+    fn bench_takes_a_label_prefix_and_a_density_list() {
+        let a = bench_args(&["--only", "table1-3", "--density", "0.5,2", "--passes", "1"]);
+        assert_eq!((a.only.as_deref(), a.density.as_slice(), a.passes), (Some("table1-3"), &[0.5, 2.0][..], 1));
+        assert_eq!(a.set, ReplaySet::FirstLanding);
+        bench(a).unwrap();
+    }
+
+    #[test]
     fn bench_replays_the_default_controllers_set_too() {
-        let cli =
-            Cli::try_parse_from(["blindfold", "bench", "--set", "default", "--only", "default-rz9-3", "--passes", "1"])
-                .unwrap();
-        match cli.cmd {
-            SimCommand::Bench(a) => {
-                assert_eq!(a.set, ReplaySet::Default);
-                bench(a).unwrap();
-            }
-            other => panic!("{other:?}"),
-        }
+        let a = bench_args(&["--set", "default", "--only", "default-rz9-3", "--passes", "1"]);
+        assert_eq!(a.set, ReplaySet::Default);
+        bench(a).unwrap();
         let first = BenchArgs {
             passes: 1,
             set: ReplaySet::FirstLanding,

@@ -2,8 +2,9 @@
 //! random protocol, all three geometries, successes and failures; `blindfold_sim::replay`)
 //! replayed through the cell as the controller called it. Beside `step.rs`, which times one
 //! benign state; `blindfold sim bench` prints motions per second and the cost per contact state.
+//! `default` is the set recorded from today's default controller (`replay::recorded_default`).
 
-use blindfold_sim::replay::{Sequence, recorded, recorded_steps, replay};
+use blindfold_sim::replay::{Sequence, recorded, recorded_default, recorded_steps, replay};
 use blindfold_sim::{SimCell, SimConfig};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -24,7 +25,8 @@ fn bench(c: &mut Criterion) {
     group.sample_size(10);
     // The whole set, and one insertion of each kind: a Table 1 success per geometry and the
     // failed 300-motion circular insertion of the random protocol.
-    let mut cases: Vec<(String, Vec<Sequence>)> = vec![("all".to_string(), all.clone())];
+    let mut cases: Vec<(String, Vec<Sequence>)> =
+        vec![("all".to_string(), all.clone()), ("default".to_string(), recorded_default())];
     for label in ["table1-1", "table1-17", "table1-20", "random9-29"] {
         cases.push((label.to_string(), all.iter().filter(|s| s.label == label).cloned().collect()));
     }

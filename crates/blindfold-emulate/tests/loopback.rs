@@ -69,12 +69,19 @@ fn motions_reach_the_cell_in_si_split_within_the_limit() {
     robot.move_relative(&b).unwrap();
     // Completion is reported only once the robot has applied the last part.
     let moves = cell.lock().unwrap().moves.clone();
-    assert_eq!(moves.len(), 3 + 2, "{moves:?}");
     let s = sum(&moves);
     assert!((s[0] - a.dx_m).abs() < 1e-12 && (s[5] - b.drz_rad).abs() < 1e-12, "{s:?}");
     assert!(moves.iter().all(|m| m.dx_m.abs() <= 0.1e-3 + 1e-12));
+    // In as many cycles as parts, unless a reply was late on this machine (then the robot
+    // repeated a part and the streamer made it good: more cycles, the same sum).
+    let on_time = robot.stats().robot_late == 0;
+    if on_time {
+        assert_eq!(moves.len(), 3 + 2, "{moves:?}");
+    }
     let r = e.stop();
-    assert_eq!(r.moving_cycles, 5);
+    if on_time {
+        assert_eq!(r.moving_cycles, 5);
+    }
     assert_eq!(r.stop, StopReason::Requested);
     assert!(r.cycles > 5);
 }
@@ -274,7 +281,13 @@ fn sensor_dropout_ends_in_a_safe_stop_with_no_motion_after_it() {
     let sensor = NetFtSensor::connect(netft(semu.rdt_addr())).unwrap();
     let mut c = SplitCell { robot, sensor };
     assert_eq!(descend(&mut c, 5).unwrap(), 5);
-    assert_eq!(cell.lock().unwrap().moves.len(), 5);
+    // Five 0.1 mm steps down, in five cycles unless a reply was late on this machine (a
+    // repeated part made good: more cycles, the same sum).
+    let moves = cell.lock().unwrap().moves.clone();
+    assert!((sum(&moves)[2] + 0.5e-3).abs() < 1e-12, "{moves:?}");
+    if c.robot.stats().robot_late == 0 {
+        assert_eq!(moves.len(), 5);
+    }
     semu.inject(Injection::Dropout);
     let err = descend(&mut c, 1000).unwrap_err();
     assert!(matches!(err, CellError::SensorStale { .. }), "{err}");

@@ -5,7 +5,9 @@
 //! The host posts one motion at a time and waits. The streamer tracks a *target* (the sum of every
 //! motion requested) and its account of what the robot executed; each cycle it sends the first
 //! per-cycle part of the [`Plan`] for the difference, and reports completion on the first robot
-//! datagram after the difference reached zero (the robot has executed the last part by then).
+//! datagram after the difference reached zero (the robot has executed the last part by then) and,
+//! with `late_reply_repeats_last`, after the robot has received a zero correction on time: until
+//! then a late reply would make it repeat the last part after the motion was reported done.
 //! With nothing to do it sends an explicit zero correction, never a repeat of the last one.
 //!
 //! Late replies: a reply that misses its cycle is not executed; the robot instead reuses the last
@@ -169,12 +171,20 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
             }
             let remaining: [i64; 6] = std::array::from_fn(|i| st.target[i] - st.accumulated[i]);
             let step = if remaining == [0; 6] { [0; 6] } else { Plan::new(remaining, limits).step(0) };
+            // A robot that repeats the last correction it received when a reply is late would
+            // repeat the motion's last part if this cycle's zero reply came late: the motion is
+            // done only once the robot has received a zero (its next datagram without a new
+            // delay says so), so nothing moves after completion is reported.
+            let settled = !s.late_reply_repeats_last || robot_last == [0; 6];
             if step != [0; 6] {
                 if let Some(a) = st.active.as_mut() {
                     a.sent += 1;
                 }
+            } else if !settled {
+                // Send the zero and wait for the robot to have it.
             } else if let Some(a) = st.active.take() {
-                // The difference is zero as of this datagram: the robot executed the last part.
+                // The difference is zero as of this datagram and the robot holds a zero
+                // correction: it executed the last part and will not repeat it.
                 st.done_id = a.id;
                 st.stats.motions += 1;
                 shared.cv.notify_all();

@@ -235,3 +235,51 @@ fn the_watchdog_trips_on_its_clock_not_on_the_wall() {
     }
     assert!(matches!(robot.fault(), Some(Fault::RobotSilent { silent_ms }) if (41..1000).contains(&silent_ms)));
 }
+
+/// A lockstep robot that repeats the last correction it received when a reply is late, and
+/// declares late the first zero reply after a motion's last part: the cycle where a repeat moves
+/// the robot after the motion. Each cycle it waits for the reply (so the machine's load cannot
+/// make others late), executes it (or the repeat) and counts the late one in the next frame's
+/// `Delay`.
+#[test]
+fn a_motion_is_done_only_once_the_robot_holds_a_zero_so_a_late_reply_cannot_move_it_after() {
+    let mut robot = RsiRobot::start(settings().check().unwrap()).unwrap();
+    let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+    let target = robot.local_addr();
+    let executed = Arc::new(Mutex::new(0.0_f64));
+    let stop = Arc::new(AtomicBool::new(false));
+    let (e, s) = (Arc::clone(&executed), Arc::clone(&stop));
+    let fake = thread::spawn(move || {
+        let (mut w, mut buf) = (RobotFrameWriter::new(), [0u8; 2048]);
+        let (mut delay, mut last_received, mut moved, mut declared) = (0u64, 0.0_f64, false, false);
+        for k in 0..5000u64 {
+            if s.load(Ordering::Relaxed) {
+                break;
+            }
+            let f = RobotFrame { ipoc: 1_000_000 + k * 4, delay: Some(delay), ..RobotFrame::default() };
+            sock.send_to(w.write(&f).unwrap(), target).unwrap();
+            let Ok((n, _)) = sock.recv_from(&mut buf) else { break };
+            let x = SensorReply::parse(&buf[..n], "ImFree").unwrap().correction.x_mm;
+            moved |= x != 0.0;
+            if moved && x == 0.0 && !declared {
+                declared = true;
+                delay += 1;
+                *e.lock().unwrap() += last_received;
+            } else {
+                last_received = x;
+                *e.lock().unwrap() += x;
+            }
+            thread::sleep(Duration::from_millis(1));
+        }
+    });
+    robot.wait_connected(Duration::from_secs(5)).unwrap();
+    robot.move_relative(&PoseIncrement { dx_m: 0.12e-3, ..PoseIncrement::ZERO }).unwrap();
+    let at_done = *executed.lock().unwrap();
+    stop.store(true, Ordering::Relaxed);
+    fake.join().unwrap();
+    assert!((at_done - 0.12).abs() < 1e-9, "the robot had executed {at_done} mm when the motion was reported done");
+    let st = robot.stats();
+    assert_eq!((st.robot_late, st.resent_corrections, st.motions), (1, 1, 1), "{st:?}");
+    assert!((*executed.lock().unwrap() - 0.12).abs() < 1e-9, "and nothing after");
+}

@@ -180,9 +180,7 @@ pub(crate) fn run(mut conn: RsiConnection, cfg: RsiConfig, shared: Arc<Shared>) 
                 if let Some(a) = st.active.as_mut() {
                     a.sent += 1;
                 }
-            } else if !settled {
-                // Send the zero and wait for the robot to have it.
-            } else if let Some(a) = st.active.take() {
+            } else if let Some(a) = st.active.take_if(|_| settled) {
                 // The difference is zero as of this datagram and the robot holds a zero
                 // correction: it executed the last part and will not repeat it.
                 st.done_id = a.id;

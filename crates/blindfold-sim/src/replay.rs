@@ -49,11 +49,6 @@ pub struct RecordedMotion {
 }
 
 impl RecordedMotion {
-    /// A whole primitive step.
-    pub fn whole(motion: PrimitiveMotion) -> Self {
-        RecordedMotion { motion, divisor: 1 }
-    }
-
     /// The increment to command, SI: the primitive's, scaled as the controller scales a
     /// fraction of it (`PoseIncrement::scaled`).
     pub fn increment(&self, steps: &StepSizes) -> PoseIncrement {
@@ -405,7 +400,7 @@ mod tests {
     #[test]
     fn repeat_counts_expand() {
         let s = parse("# c\nx circular 1 -2 0.5 7 inserted Z-*3 Rx+\n").unwrap();
-        let w = RecordedMotion::whole;
+        let w = |motion| RecordedMotion { motion, divisor: 1 };
         assert_eq!(
             s[0].motions,
             [

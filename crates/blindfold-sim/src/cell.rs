@@ -2,7 +2,9 @@
 
 use crate::config::{InvalidConfig, NoiseModel, SimConfig};
 use crate::contact::{BodyPose, Class, ContactModel, Memory, Sample};
-use crate::equilibrium::{Answers, Holder, LastSubstep, Workspace, solve, solve_with_caps_fixed_point, twist_between};
+use crate::equilibrium::{
+    Answers, Holder, LastSubstep, Settings, Workspace, solve, solve_with_caps_fixed_point, twist_between,
+};
 use crate::hole::Hole;
 use crate::peg::{Peg, cross_section};
 use blindfold_core::{
@@ -376,17 +378,17 @@ impl SimCell {
         // sub-step's friction caps held fixed, so every force is an energy gradient), then the
         // exact law from there. See `equilibrium`.
         let ws = &mut self.workspace;
-        let (it, tol) = (s.max_iterations, s.tolerance_n);
+        let settings = Settings::new(s);
         let command = twist_between(&self.target, &sub);
         let start = self.answers.start(&prev, self.last_substep.as_ref(), index, &command);
-        let mut solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
+        let mut solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, &settings, ws);
         self.stats.iterations += solved.iterations as u64;
         if !solved.converged {
-            let loose = (10.0 * s.tolerance_n).max(1e-2);
-            let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, it, loose, ws);
+            let loose = Settings { tolerance_n: (10.0 * s.tolerance_n).max(1e-2), ..settings };
+            let first = solve(model, &self.holder, &prev, &sub, &prev, &self.memory, false, &loose, ws);
             self.stats.iterations += first.iterations as u64;
             let start = if first.converged { first.pose } else { prev };
-            solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, it, tol, ws);
+            solved = solve(model, &self.holder, &start, &sub, &prev, &self.memory, true, &settings, ws);
             self.stats.iterations += solved.iterations as u64;
         }
         self.stats.substeps += 1;
@@ -409,8 +411,7 @@ impl SimCell {
                 &prev,
                 &self.memory,
                 &mut self.scratch,
-                it,
-                tol,
+                &settings,
                 ws,
             );
             self.stats.iterations += last.iterations as u64;

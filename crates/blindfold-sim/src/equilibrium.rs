@@ -16,9 +16,12 @@
 //! A backtracking line search on the residual norm keeps the stiff penalty contacts from
 //! overshooting; it is nonmonotone (a trial must beat a weighted mean of the recent merits, not
 //! the current one: see `Reference`), so a full step across a stick/slip change that raises the
-//! residual for one iteration is not cut. It converges in two to four iterations on a benign step
+//! residual for one iteration is not cut; after a cut step the contacts just beyond the accepted
+//! point join the next tangent (`LOOKAHEAD_BELOW`), and no Newton step is longer than half a
+//! sub-step (`MAX_STEP_FRACTION`), so the iterates stay with the equilibrium the path leads to.
+//! It converges in two to four iterations on a benign step
 //! (the peg sliding down one wall); on the motions of recorded campaigns ([`crate::replay`]) the
-//! mean is 6 (10 from the secant predictor alone): near
+//! mean is 5.4 (10 from the secant predictor alone): near
 //! stick/slip and active-set changes (two-point contact, a rim riding over an edge, a face or the
 //! edge ring reached within one step) full steps are cut to a few percent by the line search,
 //! which gives a direction up after 20 halvings (see `MAX_BACKTRACKS`). The tangent is the exact
@@ -50,6 +53,75 @@ const MOMENT_SCALE_M: f64 = 0.01;
 /// (`blindfold sim bench`): 20 is fastest with the fewest unconverged sub-steps of 12-30
 /// (12: 112 unconverged sub-steps, residuals up to 5 N; 20: 30, 0.87 N; 30: 57, 1.63 N).
 const MAX_BACKTRACKS: usize = 20;
+
+/// How short the accepted step must be, as a fraction of the Newton step, for the next
+/// iteration's tangent to get a lookahead: the stiffness of the contacts active at the shallowest
+/// line-search trial that was rejected (the trial at twice the accepted fraction).
+///
+/// Why that trial, not the full step: where a Newton step runs into a surface the tangent does not
+/// know (at a two- or three-point contact it knows nothing of the peg's side about to lie against
+/// the bore, or its rim against a face), the full step's trial touches 40 to 135 samples at the
+/// depth of the whole step, with levers, normals and slip directions those samples do not have
+/// where the peg meets the surface. With their stiffness as the lookahead the next step was a few
+/// nanometres long and ended short of the contacts it assumed; then the long step again. On the
+/// replay the sub-steps whose first attempt failed that way (3 % of them) took 48 % of the contact
+/// evaluations. The shallowest rejected trial holds the contacts just beyond the accepted point, at
+/// little depth: what the peg meets next. Measured on the replay (`blindfold sim bench`, contact
+/// evaluations per motion on the first set / today's default controller's set / the first with
+/// 0.03 mm positioning noise): the full step's lookahead below 1/16 (the previous rule) 38.6 /
+/// 26.8 / 69.7; the shallowest rejected trial's below 1/16 33.5 / 21.4 / 63.3, below 1/4 (this
+/// value) 27.9 / 18.7 / 56.2, after any cut 27.5 / 21.0 / 54.6; the full step's below 1/4 54.3 on
+/// the first set. Only with [`MAX_STEP_FRACTION`]: alone, the longer steps it allows carried
+/// turned square pegs on the chamfer edge into equilibria that the same campaigns with 10x shorter
+/// sub-steps do not reach (docs/EXPERIMENTS.md, simulator speed, seventh round).
+const LOOKAHEAD_BELOW: f64 = 0.5;
+
+/// The longest Newton step, as a fraction of the longest sub-step (`[solver] max_substep_m` and
+/// `max_substep_rad`, each part on its own; a longer step is scaled down whole, its direction
+/// kept).
+///
+/// Why: a sub-step follows the quasi-static path from the previous equilibrium, and where a
+/// sub-step admits more than one frictional equilibrium (a peg that may stick on an edge or slip
+/// off it) Newton finds the one whose basin its iterates stay in. A step longer than the sub-step
+/// itself can leave that basin: in campaigns with the robot's 0.03 mm positioning noise two
+/// readings came out 4.9 and 6.3 N from those of the same campaign with 10x shorter sub-steps, and
+/// with [`LOOKAHEAD_BELOW`]'s longer steps two turned square pegs read fz 7.3 and 9.3 N where the
+/// finer run reads 19.9 and 18.7 N. At half the sub-step none of these happens (at 1x the jumps
+/// stay, at 0.25x and 0.35x they are gone too, with more small branches), and the cost is
+/// unchanged: 27.7 against 27.9 evaluations per motion on the replay. The peg still moves as far
+/// as the equilibrium is, in more iterations when that is far (a slip off an edge).
+const MAX_STEP_FRACTION: f64 = 0.5;
+
+/// How one sub-step is solved: the iteration budget, the convergence tolerance and the longest
+/// Newton step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Settings {
+    pub max_iterations: usize,
+    /// Force residual at which a solve has converged, N (moments: this times `MOMENT_SCALE_M`).
+    pub tolerance_n: f64,
+    /// The longest Newton step's translation, m, and rotation, rad ([`MAX_STEP_FRACTION`]).
+    pub max_step_m: f64,
+    pub max_step_rad: f64,
+}
+
+impl Settings {
+    /// From the solver's configuration.
+    pub fn new(solver: &crate::config::SolverConfig) -> Self {
+        Settings {
+            max_iterations: solver.max_iterations,
+            tolerance_n: solver.tolerance_n,
+            max_step_m: MAX_STEP_FRACTION * solver.max_substep_m,
+            max_step_rad: MAX_STEP_FRACTION * solver.max_substep_rad,
+        }
+    }
+
+    /// `step` scaled down whole so that neither part is longer than allowed.
+    fn bounded(&self, step: Vector6<f64>) -> Vector6<f64> {
+        let over =
+            (step.fixed_rows::<3>(0).norm() / self.max_step_m).max(step.fixed_rows::<3>(3).norm() / self.max_step_rad);
+        if over > 1.0 { step / over } else { step }
+    }
+}
 
 /// The weight of the past in the exact-law line search's nonmonotone reference ([`Reference`]):
 /// 0 is the plain monotone search. Measured on the replay workload by contact evaluations per
@@ -257,8 +329,7 @@ pub(crate) fn solve_with_caps_fixed_point(
     prev: &BodyPose,
     memory: &Memory,
     caps: &mut Memory,
-    max_iterations: usize,
-    tolerance_n: f64,
+    settings: &Settings,
     ws: &mut Workspace,
 ) -> Solved {
     let mut best = *best;
@@ -267,9 +338,19 @@ pub(crate) fn solve_with_caps_fixed_point(
     for _ in 0..CAP_FIXED_POINT_PASSES {
         model.caps_at(&x, prev, memory, caps);
         // Half the tolerance, so that the caps' change, not the inner solve, is what is left.
-        let held = solve(model, holder, &x, cmd, prev, caps, false, max_iterations, 0.5 * tolerance_n, ws);
+        let held = solve(
+            model,
+            holder,
+            &x,
+            cmd,
+            prev,
+            caps,
+            false,
+            &Settings { tolerance_n: 0.5 * settings.tolerance_n, ..*settings },
+            ws,
+        );
         x = held.pose;
-        let exact = solve(model, holder, &x, cmd, prev, memory, true, 1, tolerance_n, ws);
+        let exact = solve(model, holder, &x, cmd, prev, memory, true, &Settings { max_iterations: 1, ..*settings }, ws);
         iterations += held.iterations + exact.iterations;
         if exact.converged || exact.residual_n < best.residual_n {
             best = exact;
@@ -472,6 +553,8 @@ pub(crate) struct Workspace {
     full: Vec<Active>,
     /// At a shortened line-search trial.
     trial: Vec<Active>,
+    /// At the last shortened trial rejected (its stiffness may become the lookahead).
+    rejected: Vec<Active>,
     /// Contact evaluations so far ([`crate::SolverStats::evaluations`]).
     pub evaluations: u64,
 }
@@ -499,16 +582,17 @@ pub(crate) fn solve(
     prev: &BodyPose,
     memory: &Memory,
     implicit: bool,
-    max_iterations: usize,
-    tolerance_n: f64,
+    settings: &Settings,
     ws: &mut Workspace,
 ) -> Solved {
+    let Settings { max_iterations, tolerance_n, .. } = *settings;
     let mut pose = *start;
     let mut res = residual_with_tangent(model, holder, &pose, cmd, prev, memory, implicit, &mut ws.current);
     ws.evaluations += 1;
-    // Contact stiffness met by a rejected full step: added to the next tangent so Newton sees a
-    // contact that its step would activate (a stiff penalty spring it does not yet touch), instead
-    // of proposing the same overlong step again and crawling towards the contact.
+    // Contact stiffness met just beyond the accepted point of a cut step: added to the next
+    // tangent so Newton sees the contacts its step would activate (stiff penalty springs it does
+    // not yet touch), instead of proposing the same overlong step again and crawling towards them
+    // (see `LOOKAHEAD_BELOW`).
     let mut lookahead = Matrix6::zeros();
     // Phase 1 descends the energy (robust far from equilibrium); the friction law's energy is
     // only consistent with its forces to first order, so once the energy stops decreasing the
@@ -535,6 +619,7 @@ pub(crate) fn solve(
         if !step.iter().all(|v| v.is_finite()) {
             return Solved { pose, converged: false, iterations: it, residual_n: res.force.norm() };
         }
+        let step = settings.bounded(step);
         // Directional derivative of the energy along the step: -r . step (< 0 for SPD K).
         let slope = -rhs.dot(&step);
         let mut alpha = 1.0;
@@ -542,10 +627,12 @@ pub(crate) fn solve(
         let merit0 = res.merit();
         let reference = if by_energy { merit0 } else { merit_ref.update(merit0) };
         lookahead = Matrix6::zeros();
+        let mut rejections = 0;
         for k in 0..MAX_BACKTRACKS {
             let trial = apply_twist(&pose, &step, alpha);
-            // The full step's contacts are kept apart: their stiffness may become the lookahead.
-            // A trial's tangent is only assembled if it is accepted.
+            // The full step's contacts and the last rejected trial's are kept apart: their
+            // stiffness may become the lookahead. A trial's tangent is only assembled if it is
+            // accepted.
             let actives = if k == 0 { &mut ws.full } else { &mut ws.trial };
             let mut r = residual(model, holder, &trial, cmd, prev, memory, implicit, actives);
             ws.evaluations += 1;
@@ -559,12 +646,19 @@ pub(crate) fn solve(
                 accepted = Some((trial, r));
                 break;
             }
+            if k > 0 {
+                std::mem::swap(&mut ws.trial, &mut ws.rejected);
+            }
+            rejections += 1;
             alpha *= 0.5;
         }
-        // Only when the step had to be cut hard (a stiff contact in its way): then the full step
-        // was rejected.
-        if alpha < 1.0 / 16.0 {
-            lookahead = model.stiffness(&ws.full, implicit);
+        // Only when the step had to be cut (a stiff contact in its way): the contacts of the
+        // shallowest trial rejected, the one just beyond the point accepted (the full step's when
+        // nothing was accepted: then the energy phase hands over to the merit phase at this
+        // iterate, or the solve ends).
+        if alpha < LOOKAHEAD_BELOW {
+            let shallowest = if accepted.is_some() && rejections > 1 { &ws.rejected } else { &ws.full };
+            lookahead = model.stiffness(shallowest, implicit);
         }
         match accepted {
             Some((p, r)) => {
@@ -604,6 +698,32 @@ mod tests {
 
     fn command(c: [f64; 6]) -> Vector6<f64> {
         Vector6::from_column_slice(&c)
+    }
+
+    #[test]
+    fn a_newton_step_is_bounded_whole_to_half_a_sub_step() {
+        let solver = crate::config::SolverConfig::default();
+        let settings = Settings::new(&solver);
+        assert_eq!(settings.max_step_m, 0.5 * solver.max_substep_m);
+        assert_eq!(settings.max_step_rad, 0.5 * solver.max_substep_rad);
+        // Within both bounds: unchanged.
+        let short = command([1e-5, -2e-5, 3e-5, 1e-4, 0.0, -2e-4]);
+        assert_eq!(settings.bounded(short), short);
+        // Translation four times too long: the whole step a quarter, its direction kept.
+        let long = command([0.0, 0.0, -4.0 * settings.max_step_m, 1e-4, 0.0, 0.0]);
+        let b = settings.bounded(long);
+        assert!((b - long * 0.25).norm() < 1e-18, "{b:?}");
+        assert!((b.fixed_rows::<3>(0).norm() - settings.max_step_m).abs() < 1e-15);
+        // Rotation the longer part: bounded by it.
+        let turn = command([settings.max_step_m, 0.0, 0.0, 0.0, 3.0 * settings.max_step_rad, 0.0]);
+        let b = settings.bounded(turn);
+        assert!((b.fixed_rows::<3>(3).norm() - settings.max_step_rad).abs() < 1e-15);
+        assert!((b.fixed_rows::<3>(0).norm() - settings.max_step_m / 3.0).abs() < 1e-15);
+        // The bound follows the configured sub-step (a finer run has finer Newton steps).
+        let fine = Settings::new(&crate::config::SolverConfig { max_substep_m: 2.5e-5, ..solver });
+        assert_eq!(fine.max_step_m, 1.25e-5);
+        let b = fine.bounded(command([2.5e-5, 0.0, 0.0, 0.0, 0.0, 0.0]));
+        assert!((b[0] - 1.25e-5).abs() < 1e-20);
     }
 
     #[test]

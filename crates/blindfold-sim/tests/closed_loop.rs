@@ -8,6 +8,7 @@ use blindfold_core::paper::TABLE1;
 use blindfold_core::{
     CellError, ContactState, ForceSensor, PoseIncrement, PrimitiveMotion, Robot, StepSizes, TrialSetup, Workcell,
 };
+use blindfold_sim::replay::{recorded, recorded_steps, replay};
 use blindfold_sim::{SimCell, SimConfig};
 
 #[test]
@@ -139,4 +140,21 @@ fn a_cycle_of_motions_in_contact_costs_about_one_evaluation_per_sub_step_once_it
             assert!(substeps > 0 && evaluations <= 2 * substeps, "{geometry:?}: {cost:?}");
         }
     }
+}
+
+#[test]
+fn newton_does_not_crawl_where_its_step_runs_into_a_surface() {
+    // The replay's worst recorded failure (a circular peg cycling in the bore for 300 motions):
+    // its sub-steps keep pushing the peg's side against the wall, where a Newton step from a two-
+    // or three-point contact touches tens of samples the tangent did not know. With the full
+    // step's contacts as the next tangent's lookahead Newton alternated between that step, cut
+    // ten times, and a step of nanometres (42 contact evaluations per motion here); with the
+    // contacts of the shallowest rejected line-search trial, the ones the peg meets next, 22.
+    let seq = recorded().into_iter().find(|s| s.label == "random9-29").expect("recorded");
+    let mut cell = SimCell::new(SimConfig::default()).unwrap();
+    replay(&mut cell, &seq, &recorded_steps(), |_| {}).unwrap();
+    let stats = cell.solver_stats();
+    let per_motion = stats.evaluations as f64 / seq.motions.len() as f64;
+    assert!(per_motion < 30.0, "{per_motion:.1} evaluations per motion: {stats:?}");
+    assert_eq!(stats.unconverged, 0, "{stats:?}");
 }

@@ -83,24 +83,28 @@ const LOOKAHEAD_BELOW: f64 = 0.5;
 /// Why: a sub-step follows the quasi-static path from the previous equilibrium, and where a
 /// sub-step admits more than one frictional equilibrium (a peg that may stick on an edge or slip
 /// off it) Newton finds the one whose basin its iterates stay in. A step longer than the sub-step
-/// itself can leave that basin: in campaigns with the robot's 0.03 mm positioning noise two
-/// readings came out 4.9 and 6.3 N from those of the same campaign with 10x shorter sub-steps, and
-/// with [`LOOKAHEAD_BELOW`]'s longer steps two turned square pegs read fz 7.3 and 9.3 N where the
-/// finer run reads 19.9 and 18.7 N. At half the sub-step none of these happens (at 1x the jumps
-/// stay, at 0.25x and 0.35x they are gone too, with more small branches), and the cost is
-/// unchanged: 27.7 against 27.9 evaluations per motion on the replay. The peg still moves as far
-/// as the equilibrium is, in more iterations when that is far (a slip off an edge).
+/// itself can leave that basin: with [`LOOKAHEAD_BELOW`]'s longer steps two turned square pegs
+/// read fz 7.3 and 9.3 N where the same campaigns with 10x shorter sub-steps read 19.9 and 18.7 N,
+/// and even before it, in campaigns with the robot's 0.03 mm positioning noise, two readings came
+/// out 4.9 and 6.3 N from the finer run's. At half the sub-step the turned pegs' jumps and the
+/// 6.3 N one do not happen (the 4.9 N one stays with this lookahead; with the previous one the
+/// bound removes it too), at 1x the jumps stay, at 0.25x and 0.35x they are gone with more small
+/// branches; the cost is unchanged, 27.7 against 27.9 evaluations per motion on the replay. The
+/// peg still moves as far as the equilibrium is, in more iterations when that is far (a slip off
+/// an edge).
 const MAX_STEP_FRACTION: f64 = 0.5;
 
 /// How one sub-step is solved: the iteration budget, the convergence tolerance and the longest
 /// Newton step.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Settings {
+    /// Newton iterations a solve may take.
     pub max_iterations: usize,
     /// Force residual at which a solve has converged, N (moments: this times `MOMENT_SCALE_M`).
     pub tolerance_n: f64,
-    /// The longest Newton step's translation, m, and rotation, rad ([`MAX_STEP_FRACTION`]).
+    /// The longest Newton step's translation, m ([`MAX_STEP_FRACTION`]).
     pub max_step_m: f64,
+    /// The longest Newton step's rotation, rad.
     pub max_step_rad: f64,
 }
 

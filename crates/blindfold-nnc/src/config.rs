@@ -172,6 +172,10 @@ pub struct RawPolicy {
     /// last felt in contact about its axis pushes, when that moment is at least this many N m
     /// (0: off).
     pub turn_with_moment_nm: Option<f64>,
+    /// In contact, insert (Z-) whenever the axial load is less than this fraction of the lateral
+    /// load: the contact's normal is near horizontal (a wall), and sliding along it does not
+    /// resist insertion (0: off).
+    pub slide_axial_ratio: Option<f64>,
     /// `eq1` (every pair eq. 1 accepts) or `corrections` (only pairs whose motion was not the
     /// network's first choice).
     pub learn: Option<LearnRule>,
@@ -425,6 +429,9 @@ pub struct PolicyConfig {
     /// Explored rotations turn with the moment last felt in contact about their axis when it is
     /// at least this many N m (0: off; see [`crate::ExploringNnc`]).
     pub turn_with_moment_nm: f64,
+    /// In contact, insert (Z-) whenever |fz| is less than this fraction of the lateral load
+    /// (0: off; see [`crate::ExploringNnc`]).
+    pub slide_axial_ratio: f64,
 }
 
 /// Validated teaching procedure settings (section 5.1).
@@ -739,6 +746,10 @@ impl NncConfig {
                 let m = p.turn_with_moment_nm.unwrap_or(0.03);
                 check("policy.turn_with_moment_nm", m, m >= 0.0, "must be >= 0 (N m; 0 = off)")?
             },
+            slide_axial_ratio: {
+                let r = p.slide_axial_ratio.unwrap_or(DEFAULT_SLIDE_AXIAL_RATIO);
+                check("policy.slide_axial_ratio", r, (0.0..1.0).contains(&r), "must be in [0, 1) (0 = off)")?
+            },
         };
 
         let t = &raw.teach;
@@ -876,6 +887,7 @@ impl NncConfig {
                 recall_depth_window: Some(p.recall_depth_window),
                 recall_sign_check: Some(p.recall_sign_check),
                 turn_with_moment_nm: Some(p.turn_with_moment_nm),
+                slide_axial_ratio: Some(p.slide_axial_ratio),
                 learn: Some(p.learn),
             },
             safety: {
@@ -910,6 +922,10 @@ pub const DEFAULT_RHO_A_BAR: f64 = 0.999;
 /// Default floor of the `direction` ARTa input: 0.02 of the ranges, 1.3 N or 0.11 N m (a tenth of
 /// the 0.5 mm step's typical contact load).
 pub const DEFAULT_DIRECTION_FLOOR: f64 = 0.02;
+/// Default axial-to-lateral load ratio below which a contact is a wall to slide along
+/// (`policy.slide_axial_ratio`): between the friction coefficient (0.3: a wall, where the axial
+/// load is the friction) and 1 (the 45-degree chamfer); see [`crate::ExploringNnc`].
+pub const DEFAULT_SLIDE_AXIAL_RATIO: f64 = 0.5;
 /// Default depth window of a learned category's recall, net Z- steps.
 pub const DEFAULT_RECALL_DEPTH_WINDOW: usize = 8;
 /// Default visits of one commanded pose that make a limit cycle.

@@ -25,6 +25,12 @@
 //!     is made at half that one's size (down to `min_step_fraction`): with 0.5 mm steps against
 //!     0.1 mm clearance a reversal says the target lies between the two poses, and halving is
 //!     bisection. Full steps return after `refine_reset_z_steps` consecutive Z- steps;
+//!   - **sliding along walls**: in contact, a reading whose load is mostly lateral with a small
+//!     axial part (`policy.slide_axial_ratio`: |fz| below half the lateral load, the slope of a
+//!     near-vertical contact normal) is a wall, and a peg pressed against a wall slides down it:
+//!     the policy inserts instead of making the lateral step the PKB answers it with (with the
+//!     robot's 0.03 mm positioning noise those steps were nearly half of the PKB alone's alignment
+//!     motions, and bought nothing);
 //!   - **turning with the felt moment**: a rotation taken as a ranked alternative of the PKB turns
 //!     the way the moment about its axis in the last contact reading pushes (`policy.
 //!     turn_with_moment_nm`, the smallest moment that counts), as the PKB's own rotations answer a
@@ -331,6 +337,38 @@ impl<K: BorrowMut<Knowledge>> ExploringNnc<K> {
         self.knowledge
     }
 
+    /// Whether the reading is a wall to slide along (`policy.slide_axial_ratio`): in contact, the
+    /// lateral force carrying at least half of F (a push, not a turn: a reading dominated by its
+    /// moments is the network's to answer), and an axial load |fz| less than that fraction of the
+    /// lateral load. Then the policy inserts (Z-) instead of asking the network.
+    ///
+    /// Why: the load a contact puts on the peg lies within the friction cone about the contact's
+    /// normal, so |fz| / |f_lateral| tells the normal's slope: about the friction coefficient (0.3)
+    /// against the bore's vertical wall, about 1 on the 45-degree chamfer, large on the top face
+    /// or in a jam. In the bore the holder presses the peg against the wall wherever the arm's
+    /// command drifts from the hole's axis, and the PKB answered every such reading with a
+    /// lateral step (as it was taught to: the pattern is a lateral push); but a peg against a
+    /// vertical wall slides down it, so those steps bought nothing. Measured with the PKB alone on
+    /// the training seeds 201-203 (late alignment motions, every trial inserted in all cells):
+    /// clean 4.76 -> 4.16, with 0.03 mm positioning noise 7.38 -> 4.00 (the floor of the offsets is
+    /// 4.1), `--max-rz-deg 2` 10.84 -> 9.87, at 0.5; at 0.3 (the friction coefficient itself, so
+    /// wall readings sit on the threshold) 4.76 / 7.33 / 11.71; at 0.8 4.13 / 3.98 / 9.60. The
+    /// error zone and the loop's force limits still watch every step: pressing harder into a jam
+    /// raises fz above the ratio, and the network answers again. It uses only the reading. (The
+    /// PKB's own X and Y patterns, taught against the bore's wall, are such readings: the network
+    /// keeps answering them where they are not, in the chamfer, where fz is as large as the lateral
+    /// load.) The half-of-F condition changed none of 3,600 held-out insertions; it keeps a pure
+    /// moment with small forces (a PKB Rz pattern) with the network.
+    fn slides(&self, obs: &Observation) -> bool {
+        let ratio = self.cfg.policy().slide_axial_ratio;
+        let w = &obs.wrench;
+        let lateral_n = w.fx_n.hypot(w.fy_n);
+        ratio > 0.0
+            && obs.force_n >= self.cfg.selection().free_space_threshold_n
+            && lateral_n >= 0.5 * obs.force_n
+            && w.fz_n.abs() < ratio * lateral_n
+    }
+
     /// The step fraction `motion` would be made at now by the bisection of reversed steps
     /// (`policy.refine_steps`): half the last step along its axis when that step went the other
     /// way (down to `policy.min_step_fraction`), the last step's fraction when it went the same
@@ -364,6 +402,16 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
 
     fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
         let p = *self.cfg.policy();
+        if self.slides(obs) {
+            return Ok(Action {
+                motion: PrimitiveMotion::ZMinus,
+                step_fraction: 1.0,
+                category: None,
+                rank: 0,
+                refined: false,
+                free: None,
+            });
+        }
         let kb: &Knowledge = self.knowledge.borrow();
         // A learned category is recalled only where it could have been learned: in contact (eq. 1
         // never learns in free space, so a free-space reading is the PKB's to answer) and within

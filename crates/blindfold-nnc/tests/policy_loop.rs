@@ -101,7 +101,9 @@ fn the_exploring_policy_never_commands_a_revisit_while_another_motion_is_left() 
 
 #[test]
 fn a_reversal_is_made_at_half_the_step_down_to_the_smallest() {
-    let cfg = NncConfig::default();
+    // The PKB's X+ and X- readings were taught against the bore's wall: mostly lateral, so the
+    // default slides along them (Z-); bisection is what this test is about.
+    let cfg = NncConfig::from_toml_str("[policy]\nslide_axial_ratio = 0\n").unwrap();
     let sensor = alternating(&cfg, 1000);
     let mut kb = pkb_knowledge(&cfg);
     let mut cell = SplitCell { robot: RecordingRobot::default(), sensor };
@@ -179,4 +181,49 @@ fn rotations_are_refined_only_when_angular_refinement_is_on() {
     let rotations: Vec<f64> =
         off.trace.iter().filter(|s| s.motion.is_some_and(|m| !m.axis().is_linear())).map(|s| s.step_fraction).collect();
     assert!(rotations.len() > 1 && rotations.iter().all(|&f| f == 1.0), "{rotations:?}");
+}
+
+/// An observation of `w` (at the TCP) as the loop makes it.
+fn observed(cfg: &NncConfig, w: Wrench) -> Observation {
+    let s = Scaling::new(cfg.sensor());
+    Observation { wrench: w, force_n: s.force(&w), pattern: s.pattern(&w).unwrap() }
+}
+
+#[test]
+fn a_contact_whose_load_is_mostly_lateral_is_slid_along_not_answered() {
+    // fz against the lateral load tells the contact normal's slope: about the friction
+    // coefficient against a vertical wall, about 1 on the 45-degree chamfer.
+    let wall = Wrench { fx_n: 6.0, fy_n: -2.0, fz_n: 1.5, ..Wrench::ZERO };
+    let chamfer = Wrench { fx_n: 6.0, fy_n: -2.0, fz_n: 6.5, ..Wrench::ZERO };
+    let faint = Wrench { fx_n: 1.0, fy_n: 0.0, fz_n: 0.1, ..Wrench::ZERO };
+    let ctx = StepContext { step: 20, commanded: [0.0, 0.0, -8e-3, 0.0, 0.0, 0.0], net_descent: 16 };
+    let cfg = NncConfig::default();
+    let mut kb = pkb_knowledge(&cfg);
+    let mut p = ExploringNnc::new(cfg, &mut kb);
+    p.begin(&meta());
+    let a = p.decide(&observed(&cfg, wall), &ctx).unwrap();
+    assert_eq!((a.motion, a.category, a.step_fraction), (PrimitiveMotion::ZMinus, None, 1.0), "{a:?}");
+    let a = p.decide(&observed(&cfg, chamfer), &ctx).unwrap();
+    assert!(a.category.is_some(), "the network answers a chamfer contact: {a:?}");
+    let free = observed(&cfg, faint);
+    assert!(free.force_n < cfg.selection().free_space_threshold_n);
+    assert!(p.decide(&free, &ctx).unwrap().category.is_some(), "free space is the network's to answer");
+    // Off: the network answers the wall too (with its lateral motion).
+    let off = NncConfig::from_toml_str("[policy]\nslide_axial_ratio = 0\n").unwrap();
+    let mut kb = pkb_knowledge(&off);
+    let mut p = ExploringNnc::new(off, &mut kb);
+    p.begin(&meta());
+    let a = p.decide(&observed(&off, wall), &ctx).unwrap();
+    assert!(a.category.is_some() && a.motion != PrimitiveMotion::ZMinus, "{a:?}");
+}
+
+#[test]
+fn the_slide_ratio_is_validated() {
+    for bad in ["-0.1", "1.0", "nan", "inf"] {
+        let text = format!("[policy]\nslide_axial_ratio = {bad}\n");
+        let err = NncConfig::from_toml_str(&text).unwrap_err().to_string();
+        assert!(err.contains("slide_axial_ratio"), "{bad}: {err}");
+    }
+    assert_eq!(NncConfig::default().policy().slide_axial_ratio, 0.5);
+    assert_eq!(NncConfig::paper().policy().slide_axial_ratio, 0.0);
 }

@@ -98,13 +98,17 @@ def insert_with_cli(cli, repo, tmp_path, profile, geometry, offset, seed, learni
     return json.loads(out.read_text())
 
 
-@pytest.mark.parametrize("profile", ["paper", "default"])
-@pytest.mark.parametrize("geometry, offset, seed, learning", [
+# Cases for the step-by-step comparison with `blindfold insert` (geometry, offset mm and degrees, seed, learning).
+INSERT_CASES = [
     ("circular", [-0.8, -0.4, 0.0], 1, "on"),
     ("circular", [-0.8, -0.4, 0.0], 1, "off"),
     ("square", [-2.5, -2.5, 0.0], 5, "on"),
     ("radiused-square", [1.2, -0.7, 3.0], 9, "on"),
-])
+]
+
+
+@pytest.mark.parametrize("profile", ["paper", "default"])
+@pytest.mark.parametrize("geometry, offset, seed, learning", INSERT_CASES)
 def test_nnc_policy_makes_the_motions_of_blindfold_insert(blindfold_cli, repo, tmp_path, profile, geometry, offset,
                                                           seed, learning):
     """``Nnc`` on ``PegInHoleEnv`` makes the motions and step fractions of ``blindfold insert`` and sees its readings.
@@ -161,10 +165,10 @@ def test_the_default_profile_refines_steps_somewhere_in_these_cases(blindfold_cl
     only)."""
     env = PegInHoleEnv()
     fractions = []
-    for geometry, offset, seed in [("circular", [-0.8, -0.4], 1), ("square", [-2.5, -2.5], 5),
-                                   ("radiused-square", [1.2, -0.7], 9)]:
-        nnc = Nnc()
-        nnc.run_episode(env, seed=seed, options={"geometry": geometry, "offset_mm": offset})
+    for geometry, offset, seed, learning in INSERT_CASES:
+        nnc = Nnc(learning=learning == "on")
+        options = {"geometry": geometry, "offset_mm": offset[:2], "rz_deg": offset[2]}
+        nnc.run_episode(env, seed=seed, options=options)
         fractions += nnc.episode_step_fractions
     assert min(fractions) < 1.0
 

@@ -10,6 +10,7 @@
 
 use blindfold_core::record::CampaignRecord;
 use blindfold_nnc::campaign::trial_seed;
+use blindfold_sim::replay::RecordedMotion;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -33,8 +34,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     )
                     .into());
                 }
-                let token =
-                    if divisor == 1.0 { motion.name().to_string() } else { format!("{}/{divisor}", motion.name()) };
+                // The replay format's own token for it (`X+`, `X+/2`).
+                let token = RecordedMotion { motion, divisor: divisor as u32 }.to_string();
                 match tokens.last_mut() {
                     Some((t, n)) if *t == token => *n += 1,
                     _ => tokens.push((token, 1)),

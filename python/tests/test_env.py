@@ -263,7 +263,7 @@ def _comparable(record):
 
 @pytest.mark.parametrize("config, geometry, offset, seed, lifts", [
     # The default controller without revisit avoidance: the limit-cycle detector lifts twice, then stops.
-    ("no-revisits", "square", [1.5, -2.0, 5.0], 1, True),
+    ("no-revisits", "radiused-square", [1.5, -2.0, 5.0], 1, True),
     ("no-revisits", "circular", [3.0, 3.0, 0.0], 2, True),
     # The default controller: no lift; and a run the workspace limit of the safety decorators ends.
     ("default", "circular", [-0.8, -0.4, 0.0], 1, False),

@@ -176,8 +176,11 @@ pub struct RawPolicy {
     /// load: the contact's normal is near horizontal (a wall), and sliding along it does not
     /// resist insertion (0: off).
     pub slide_axial_ratio: Option<f64>,
-    /// `eq1` (every pair eq. 1 accepts) or `corrections` (only pairs whose motion was not the
-    /// network's first choice).
+    /// In contact, on a mostly axial load, turn about Z the way a moment |mz| of at least this
+    /// many N m pushes (0: off).
+    pub twist_moment_nm: Option<f64>,
+    /// `eq1` (every pair eq. 1 accepts), `alternatives` (only pairs whose motion was not the
+    /// network's first choice) or `corrections` (those, and first choices at a bisected size).
     pub learn: Option<LearnRule>,
 }
 
@@ -198,9 +201,14 @@ pub enum PolicyKind {
 pub enum LearnRule {
     /// Every pair eq. (1) accepts (the paper's rule).
     Eq1,
-    /// Only pairs eq. (1) accepts whose motion was not the network's first choice: knowledge the
-    /// network did not already have.
+    /// Only pairs eq. (1) accepts whose motion was not the network's first choice, or was its
+    /// first choice at a size the bisection of reversed steps found.
     Corrections,
+    /// Only pairs eq. (1) accepts whose motion was not the network's first choice (a ranked
+    /// alternative): knowledge the network did not already have. A first choice at a bisected
+    /// size is not learned: the size that finished one trial's alignment depends on where that
+    /// trial's hole was, which the reading does not tell (the default; see [`crate::ExploringNnc`]).
+    Alternatives,
 }
 
 /// Raw `[teach]` table.
@@ -432,6 +440,9 @@ pub struct PolicyConfig {
     /// In contact, insert (Z-) whenever |fz| is less than this fraction of the lateral load
     /// (0: off; see [`crate::ExploringNnc`]).
     pub slide_axial_ratio: f64,
+    /// In contact, on a mostly axial load, turn about Z with a moment |mz| of at least this many
+    /// N m (0: off; see [`crate::ExploringNnc`]).
+    pub twist_moment_nm: f64,
 }
 
 /// Validated teaching procedure settings (section 5.1).
@@ -728,7 +739,7 @@ impl NncConfig {
                 let r = p.prune_confirm_ratio.unwrap_or(1.0);
                 check("policy.prune_confirm_ratio", r, r > 0.0 && r <= 1.0, "must be in (0, 1]")?
             },
-            learn: p.learn.unwrap_or(LearnRule::Corrections),
+            learn: p.learn.unwrap_or(LearnRule::Alternatives),
             recall_step_fraction: p.recall_step_fraction.unwrap_or(true),
             recall_depth_window: {
                 let w = p.recall_depth_window.unwrap_or(DEFAULT_RECALL_DEPTH_WINDOW);
@@ -749,6 +760,10 @@ impl NncConfig {
             slide_axial_ratio: {
                 let r = p.slide_axial_ratio.unwrap_or(DEFAULT_SLIDE_AXIAL_RATIO);
                 check("policy.slide_axial_ratio", r, (0.0..1.0).contains(&r), "must be in [0, 1) (0 = off)")?
+            },
+            twist_moment_nm: {
+                let m = p.twist_moment_nm.unwrap_or(DEFAULT_TWIST_MOMENT_NM);
+                check("policy.twist_moment_nm", m, m >= 0.0, "must be >= 0 (N m; 0 = off)")?
             },
         };
 
@@ -888,6 +903,7 @@ impl NncConfig {
                 recall_sign_check: Some(p.recall_sign_check),
                 turn_with_moment_nm: Some(p.turn_with_moment_nm),
                 slide_axial_ratio: Some(p.slide_axial_ratio),
+                twist_moment_nm: Some(p.twist_moment_nm),
                 learn: Some(p.learn),
             },
             safety: {
@@ -926,6 +942,11 @@ pub const DEFAULT_DIRECTION_FLOOR: f64 = 0.02;
 /// (`policy.slide_axial_ratio`): between the friction coefficient (0.3: a wall, where the axial
 /// load is the friction) and 1 (the 45-degree chamfer); see [`crate::ExploringNnc`].
 pub const DEFAULT_SLIDE_AXIAL_RATIO: f64 = 0.5;
+/// Default smallest moment about the insertion axis that turns the peg on a mostly axial load
+/// (`policy.twist_moment_nm`): above what a lateral contact's friction puts about the axis of a
+/// peg that is not turned, well below the 0.28 N m of the PKB's own Rz patterns; see
+/// [`crate::ExploringNnc`].
+pub const DEFAULT_TWIST_MOMENT_NM: f64 = 0.05;
 /// Default depth window of a learned category's recall, net Z- steps.
 pub const DEFAULT_RECALL_DEPTH_WINDOW: usize = 8;
 /// Default visits of one commanded pose that make a limit cycle.

@@ -20,7 +20,10 @@
 //!     commanded pose already visited in this insertion (the Z+ that undoes a Z-, the X- that undoes
 //!     an X+) is skipped for the next-ranked one. The skipped move costs nothing: it is never
 //!     executed. What the next-ranked motion then achieves is learned by eq. (1) like any other
-//!     motion, so a contact the PKB answered wrongly gets the answer that worked;
+//!     motion, so a contact the PKB answered wrongly gets the answer that worked. Only these
+//!     alternatives are offered for learning (`policy.learn = "alternatives"`): the network's own
+//!     motion made at a bisected size is not new knowledge, since the size that finished one
+//!     trial's alignment depends on where that trial's hole was, which the reading does not tell;
 //!   - **refined steps**: a lateral or angular motion that reverses the previous one on its axis
 //!     is made at half that one's size (down to `min_step_fraction`): with 0.5 mm steps against
 //!     0.1 mm clearance a reversal says the target lies between the two poses, and halving is
@@ -31,6 +34,12 @@
 //!     the policy inserts instead of making the lateral step the PKB answers it with (with the
 //!     robot's 0.03 mm positioning noise those steps were nearly half of the PKB alone's alignment
 //!     motions, and bought nothing);
+//!   - **turning with a twist**: in contact, a mostly axial reading (|fz| at least the lateral
+//!     load) with a moment about the insertion axis of at least `policy.twist_moment_nm` is a
+//!     peg turned about its axis and standing on the chamfer with its corners; the chamfer's push
+//!     on them is a moment back toward the hole's orientation, so the policy turns with it (Rz+
+//!     for mz > 0) instead of the Z+ the PKB answers it with. Like sliding, a compliance the
+//!     reading alone asks for, never learned (no category);
 //!   - **turning with the felt moment**: a rotation taken as a ranked alternative of the PKB turns
 //!     the way the moment about its axis in the last contact reading pushes (`policy.
 //!     turn_with_moment_nm`, the smallest moment that counts), as the PKB's own rotations answer a
@@ -369,6 +378,47 @@ impl<K: BorrowMut<Knowledge>> ExploringNnc<K> {
             && w.fz_n.abs() < ratio * lateral_n
     }
 
+    /// The turn about the insertion axis the reading asks for (`policy.twist_moment_nm`), if any:
+    /// in contact, with an axial load |fz| at least as large as the lateral one (the peg stands on
+    /// the chamfer or the rim: on the 45-degree chamfer the two are about equal, against the
+    /// bore's wall |fz| is the friction, a third of the lateral load, and the wall is
+    /// [`Self::slides`]'), and a moment |mz| of at least the threshold, turn the way mz pushes.
+    ///
+    /// Why: a peg turned about its axis lands on the chamfer with its corners, and the chamfer
+    /// pushes each corner back toward the hole's orientation: the moment about the axis is the
+    /// restoring one, so turning with it is complying with the contact, as sliding down a wall is
+    /// (a discrete accommodation, the way a remote-centre compliance lets a part rotate into a
+    /// chamfer). The PKB answers these readings with Z+ (its Rz patterns are a pure moment with
+    /// small forces, taught in the bore; a large fz resembles the top face), and the ranked
+    /// alternatives after it tried tilts and lateral steps first. Measured over the contact
+    /// readings of the PKB alone with `--max-rz-deg 2` on the training seeds 201-203 (clean):
+    /// wherever the peg was turned by a quarter step or more and |mz| >= 0.03 N m, turning with mz
+    /// reduced the error in every one of 1,635 readings, never the other way. It uses only the
+    /// reading. A turn that would return to a commanded pose already visited in this insertion is
+    /// not made (the network answers instead): the policy does not oscillate about the hole's
+    /// orientation where the moment changes sign.
+    fn twists(&self, obs: &Observation) -> Option<PrimitiveMotion> {
+        let threshold_nm = self.cfg.policy().twist_moment_nm;
+        let w = &obs.wrench;
+        let lateral_n = w.fx_n.hypot(w.fy_n);
+        let twist = threshold_nm > 0.0
+            && obs.force_n >= self.cfg.selection().free_space_threshold_n
+            && w.fz_n.abs() >= lateral_n
+            && w.mz_nm.abs() >= threshold_nm;
+        twist.then_some(if w.mz_nm > 0.0 { PrimitiveMotion::RzPlus } else { PrimitiveMotion::RzMinus })
+    }
+
+    /// How often this insertion (since the last recovery) has visited the commanded pose `action`
+    /// leads to.
+    fn visits(&self, action: &Action, ctx: &StepContext) -> u32 {
+        let inc = action.increment(self.cfg.steps()).components();
+        let mut next = ctx.commanded;
+        for (n, d) in next.iter_mut().zip(inc) {
+            *n += d;
+        }
+        self.visited.get(&key(&next)).copied().unwrap_or(0)
+    }
+
     /// The step fraction `motion` would be made at now by the bisection of reversed steps
     /// (`policy.refine_steps`): half the last step along its axis when that step went the other
     /// way (down to `policy.min_step_fraction`), the last step's fraction when it went the same
@@ -402,15 +452,21 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
 
     fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
         let p = *self.cfg.policy();
+        if obs.force_n >= self.cfg.selection().free_space_threshold_n {
+            let w = &obs.wrench;
+            self.felt = [w.mx_nm, w.my_nm, w.mz_nm];
+        }
+        // The reflexes the reading alone asks for: slide down a wall, turn with a twist. Neither
+        // is a network decision (no category, rank 0), so neither is learned.
+        let reflex =
+            |motion| Action { motion, step_fraction: 1.0, category: None, rank: 0, refined: false, free: None };
         if self.slides(obs) {
-            return Ok(Action {
-                motion: PrimitiveMotion::ZMinus,
-                step_fraction: 1.0,
-                category: None,
-                rank: 0,
-                refined: false,
-                free: None,
-            });
+            return Ok(reflex(PrimitiveMotion::ZMinus));
+        }
+        if let Some(turn) = self.twists(obs).map(reflex)
+            && self.visits(&turn, ctx) == 0
+        {
+            return Ok(turn);
         }
         let kb: &Knowledge = self.knowledge.borrow();
         // A learned category is recalled only where it could have been learned: in contact (eq. 1
@@ -452,12 +508,7 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         // Highest choice first; ties to the lower category, as prediction does.
         // (No two entries share a category, so the order is total and an unstable sort gives it.)
         order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        let steps = *self.cfg.steps();
         let in_contact = obs.force_n >= self.cfg.selection().free_space_threshold_n;
-        if in_contact {
-            let w = &obs.wrench;
-            self.felt = [w.mx_nm, w.my_nm, w.mz_nm];
-        }
         let mut fallback = None;
         for (rank, &(_, category, motion)) in order.iter().enumerate() {
             // An explored rotation (a ranked PKB alternative; a learned pair has its own sign
@@ -491,12 +542,7 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
             if !p.avoid_revisits {
                 return Ok(action);
             }
-            let inc = action.increment(&steps).components();
-            let mut next = ctx.commanded;
-            for (n, d) in next.iter_mut().zip(inc) {
-                *n += d;
-            }
-            let visits = self.visited.get(&key(&next)).copied().unwrap_or(0);
+            let visits = self.visits(&action, ctx);
             if visits == 0 {
                 return Ok(action);
             }
@@ -554,6 +600,7 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         let offered = match self.cfg.policy().learn {
             LearnRule::Eq1 => true,
             LearnRule::Corrections => a.rank > 0 || a.refined,
+            LearnRule::Alternatives => a.rank > 0,
         };
         select_and_learn(&self.cfg, self.knowledge.borrow_mut(), &meta, t, offered)
     }

@@ -168,3 +168,51 @@ fn the_random_protocol_draws_rz_errors_only_for_pegs_that_have_them() {
     }
     assert!(with.insertions.iter().any(|p| p.offset_deg.abs() > 0.5), "some errors are drawn");
 }
+
+#[test]
+fn a_peg_turned_on_the_chamfer_is_turned_back_with_the_moment_it_feels() {
+    use blindfold_core::Geometry;
+    use blindfold_core::paper::KnowledgeStart;
+    use blindfold_nnc::PlannedInsertion;
+    // Square and radiused-square pegs turned both ways by 1.2-1.9 degrees (hand-picked, not from a
+    // seed used to choose the settings), the PKB alone.
+    let trials = [
+        (Geometry::Square, [0.3, -0.2], 1.6),
+        (Geometry::Square, [-1.1, 0.6], -1.3),
+        (Geometry::RadiusedSquare, [0.8, 1.4], -1.9),
+        (Geometry::RadiusedSquare, [-0.4, -1.7], 1.2),
+    ];
+    let protocol = Protocol {
+        name: "turned".into(),
+        insertions: trials
+            .iter()
+            .enumerate()
+            .map(|(i, &(geometry, offset_mm, offset_deg))| PlannedInsertion {
+                index: i + 1,
+                geometry,
+                offset_mm,
+                offset_deg,
+                learning: false,
+                start: KnowledgeStart::Pkb,
+            })
+            .collect(),
+    };
+    let with = campaign(&NncConfig::default(), &protocol, 5, None);
+    let without = campaign(&NncConfig::from_toml_str("[policy]\ntwist_moment_nm = 0\n").unwrap(), &protocol, 5, None);
+    for (w, o) in with.insertions.iter().zip(&without.insertions) {
+        assert!(w.success && o.success, "{:?} / {:?}", w.outcome, o.outcome);
+        // Every turn made goes back toward the hole's orientation (the commanded rotation has the
+        // opposite sign of the error), and no more of them than it takes to come within the
+        // clearance.
+        let turns: Vec<f64> = w
+            .trace
+            .iter()
+            .filter(|s| matches!(s.motion, Some(PrimitiveMotion::RzPlus | PrimitiveMotion::RzMinus)))
+            .map(|s| if s.motion == Some(PrimitiveMotion::RzPlus) { 1.0 } else { -1.0 })
+            .collect();
+        assert!(!turns.is_empty() && turns.iter().all(|t| t * w.offset_deg < 0.0), "{}: {turns:?}", w.index);
+        assert!(turns.len() <= (w.offset_deg.abs() / 0.5).ceil() as usize, "{}: {turns:?}", w.index);
+    }
+    let align = |r: &CampaignRecord| r.insertions.iter().map(|i| i.alignment_motions).sum::<usize>();
+    assert!(align(&with) < align(&without), "with the twist {} vs without {}", align(&with), align(&without));
+}

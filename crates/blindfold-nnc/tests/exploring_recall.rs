@@ -4,7 +4,7 @@
 
 use blindfold_core::record::Provenance;
 use blindfold_core::{Axis, Geometry, PrimitiveMotion, Sign, Wrench};
-use blindfold_nnc::config::RawConfig;
+use blindfold_nnc::config::{LearnRule, RawConfig};
 use blindfold_nnc::policy::{Action, Observation, Policy, StepContext, Transition};
 use blindfold_nnc::selection::Verdict;
 use blindfold_nnc::{ExploringNnc, Knowledge, NncConfig, PaperNnc, Pkb};
@@ -330,17 +330,32 @@ fn a_recall_counts_as_helped_or_misled_only_in_contact_and_only_for_alignment_mo
 }
 
 #[test]
-fn a_refined_first_choice_is_a_correction_too() {
-    let cfg = NncConfig::default();
-    let mut kb = pkb_knowledge(&cfg);
-    let mut p = ExploringNnc::new(cfg, &mut kb);
-    p.begin(&meta());
-    let (before, after) = (observation(PATTERN, CONTACT_N), observation([0.5; 6], CONTACT_N * 0.05));
-    let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
-    let refined = Action { motion: LEARNED, step_fraction: 0.5, category: Some(0), rank: 0, refined: true, free: None };
-    let l = p.learn(&Transition { before: &before, action: &refined, after: &after, context: &ctx }).unwrap();
+fn a_refined_first_choice_is_learned_only_under_the_corrections_rule() {
+    // `rank` 0: the network's own motion, at the half step the bisection made it at.
+    let learn_half_step = |cfg: NncConfig, rank: usize| {
+        let mut kb = pkb_knowledge(&cfg);
+        let mut p = ExploringNnc::new(cfg, &mut kb);
+        p.begin(&meta());
+        let (before, after) = (observation(PATTERN, CONTACT_N), observation([0.5; 6], CONTACT_N * 0.05));
+        let ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
+        let action = Action { motion: LEARNED, step_fraction: 0.5, category: Some(0), rank, refined: true, free: None };
+        p.learn(&Transition { before: &before, action: &action, after: &after, context: &ctx }).unwrap()
+    };
+    let rule = |rule| default_with(|r| r.policy.learn = Some(rule));
+    // "corrections": the size the bisection found is knowledge, kept with the pair.
+    let l = learn_half_step(rule(LearnRule::Corrections), 0);
     assert_eq!(l.verdict, Verdict::Learn);
     assert_eq!(l.pair.unwrap().step_fraction, 0.5);
+    // The default, "alternatives": the network's own motion at a smaller size is not a correction.
+    assert_eq!(NncConfig::default().policy().learn, LearnRule::Alternatives);
+    let l = learn_half_step(NncConfig::default(), 0);
+    assert_eq!((l.verdict, l.pair), (Verdict::NotACorrection, None));
+    // A ranked alternative is learned under both, at the size it was made.
+    for r in [LearnRule::Alternatives, LearnRule::Corrections] {
+        let l = learn_half_step(rule(r), 2);
+        assert_eq!(l.verdict, Verdict::Learn, "{r:?}");
+        assert_eq!(l.pair.unwrap().step_fraction, 0.5, "{r:?}");
+    }
 }
 
 #[test]

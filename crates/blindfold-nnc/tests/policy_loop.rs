@@ -227,3 +227,63 @@ fn the_slide_ratio_is_validated() {
     assert_eq!(NncConfig::default().policy().slide_axial_ratio, 0.5);
     assert_eq!(NncConfig::paper().policy().slide_axial_ratio, 0.0);
 }
+
+#[test]
+fn a_mostly_axial_contact_with_a_twist_is_turned_with_the_moment() {
+    use PrimitiveMotion as M;
+    // A turned square peg on the chamfer: large fz, small lateral load, a moment about the axis.
+    let on_rim = |mz_nm: f64| Wrench { fx_n: 1.2, fy_n: 0.7, fz_n: 24.0, mz_nm, ..Wrench::ZERO };
+    let ctx = StepContext { step: 12, commanded: [0.5e-3, 0.5e-3, -5.5e-3, 0.0, 0.0, 0.0], net_descent: 11 };
+    let cfg = NncConfig::default();
+    let decide = |cfg: &NncConfig, w: Wrench, visited: &[(M, f64)]| {
+        let mut kb = pkb_knowledge(cfg);
+        let mut p = ExploringNnc::new(*cfg, &mut kb);
+        p.begin(&meta());
+        // Mark the poses `visited` leads to from `ctx` as visited (the policy's own bookkeeping).
+        for &(m, f) in visited {
+            let action = blindfold_nnc::policy::Action {
+                motion: m,
+                step_fraction: f,
+                category: None,
+                rank: 0,
+                refined: false,
+                free: None,
+            };
+            let o = observed(cfg, Wrench::ZERO);
+            p.learn(&blindfold_nnc::policy::Transition { before: &o, action: &action, after: &o, context: &ctx })
+                .unwrap();
+        }
+        p.decide(&observed(cfg, w), &ctx).unwrap()
+    };
+    for (mz, turn) in [(0.12, M::RzPlus), (-0.12, M::RzMinus), (0.05, M::RzPlus), (-0.05, M::RzMinus)] {
+        let a = decide(&cfg, on_rim(mz), &[]);
+        assert_eq!((a.motion, a.category, a.rank, a.step_fraction), (turn, None, 0, 1.0), "mz {mz}: {a:?}");
+    }
+    // Below the threshold, or switched off: the network answers (with its own motion).
+    let off = NncConfig::from_toml_str("[policy]\ntwist_moment_nm = 0\n").unwrap();
+    for (cfg, w) in [(&cfg, on_rim(0.04)), (&off, on_rim(0.12))] {
+        let a = decide(cfg, w, &[]);
+        assert!(a.category.is_some(), "{a:?}");
+    }
+    // A lateral load larger than the axial one is a push to answer, not a peg standing on the rim.
+    let pushed = Wrench { fx_n: 8.0, fy_n: 0.0, fz_n: 6.0, mz_nm: 0.12, ..Wrench::ZERO };
+    assert!(decide(&cfg, pushed, &[]).category.is_some());
+    // In free space nothing is felt.
+    let graze = Wrench { fz_n: 1.0, mz_nm: 0.12, ..Wrench::ZERO };
+    assert!(observed(&cfg, graze).force_n < cfg.selection().free_space_threshold_n);
+    assert!(decide(&cfg, graze, &[]).category.is_some());
+    // A turn back to a pose already visited is left to the network.
+    let a = decide(&cfg, on_rim(0.12), &[(M::RzPlus, 1.0)]);
+    assert!(a.category.is_some(), "{a:?}");
+}
+
+#[test]
+fn the_twist_threshold_is_validated() {
+    for bad in ["-0.01", "nan", "inf"] {
+        let text = format!("[policy]\ntwist_moment_nm = {bad}\n");
+        let err = NncConfig::from_toml_str(&text).unwrap_err().to_string();
+        assert!(err.contains("twist_moment_nm"), "{bad}: {err}");
+    }
+    assert_eq!(NncConfig::default().policy().twist_moment_nm, 0.05);
+    assert_eq!(NncConfig::paper().policy().twist_moment_nm, 0.0);
+}

@@ -20,10 +20,14 @@ use std::time::{Duration, Instant};
 pub struct LatencyReport {
     /// ARTa categories at the start.
     pub categories: usize,
-    /// Decisions timed.
+    /// Decisions made.
     pub decisions: usize,
     /// Of which learned a pattern.
     pub learned: usize,
+    /// Of which the policy's reflexes answered without the network (the exploring policy's
+    /// sliding and twisting: a few comparisons on the reading). They are not in the percentiles,
+    /// which are the network's decisions: the ones whose cost grows with the knowledge.
+    pub reflexes: usize,
     /// Median.
     pub p50: Duration,
     /// 99th percentile.
@@ -36,13 +40,14 @@ impl std::fmt::Display for LatencyReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{:>7} categories: p50 {:>8.2} us  p99 {:>8.2} us  max {:>8.2} us  ({} decisions, {} learned)",
+            "{:>7} categories: p50 {:>8.2} us  p99 {:>8.2} us  max {:>8.2} us  ({} decisions, {} learned, {} by reflexes not in the percentiles)",
             self.categories,
             self.p50.as_secs_f64() * 1e6,
             self.p99.as_secs_f64() * 1e6,
             self.max.as_secs_f64() * 1e6,
             self.decisions,
-            self.learned
+            self.learned,
+            self.reflexes
         )
     }
 }
@@ -92,7 +97,10 @@ pub fn decision_latency(categories: usize, decisions: usize, seed: u64) -> Resul
 /// `categories` categories: scale the reading, [`crate::Policy::decide`], then [`crate::Policy::learn`] on the
 /// outcome (the selection module, and training when it says so). About one decision in ten is
 /// followed by F_after below 0.1 F_before; the commanded pose follows the actions, so the
-/// exploring policy's memory of visited poses grows as in an insertion.
+/// exploring policy's memory of visited poses grows as in an insertion. The percentiles are
+/// those of the network's decisions: a random reading is often one the exploring policy's
+/// reflexes answer (a wall to slide along, a twist to turn with) without asking the network,
+/// and timing those would report the cheap path (counted in [`LatencyReport::reflexes`]).
 pub fn decision_latency_with(
     cfg: &NncConfig,
     categories: usize,
@@ -109,6 +117,7 @@ pub fn decision_latency_with(
     let mut rng = SplitMix64::new(seed ^ 0x5eed);
     let mut times = Vec::with_capacity(decisions);
     let mut learned = 0;
+    let mut reflexes = 0;
     let mut ctx = StepContext { step: 0, commanded: [0.0; 6], net_descent: 0 };
     let observe = |w: Wrench| -> Result<Observation, KnowledgeError> {
         let pattern = scaling
@@ -126,18 +135,31 @@ pub fn decision_latency_with(
         let action = policy.decide(&before, &ctx).map_err(policy_error)?;
         let l = policy.learn(&Transition { before: &before, action: &action, after: &after, context: &ctx });
         let l = l.map_err(policy_error)?;
-        times.push(t0.elapsed());
+        let elapsed = t0.elapsed();
+        // A reflex is the one decision that names no category at rank 0 (the lift after a
+        // ranking that left only Z- names none either, at the ranking's length).
+        if action.category.is_none() && action.rank == 0 && action.free.is_none() {
+            reflexes += 1;
+        } else {
+            times.push(elapsed);
+        }
         learned += usize::from(l.pair.is_some());
         for (c, d) in ctx.commanded.iter_mut().zip(action.increment(cfg.steps()).components()) {
             *c += d;
         }
     }
     times.sort_unstable();
-    let pct = |q: f64| times[((times.len() as f64 * q).ceil() as usize).clamp(1, times.len()) - 1];
+    let pct = |q: f64| {
+        if times.is_empty() {
+            return Duration::ZERO;
+        }
+        times[((times.len() as f64 * q).ceil() as usize).clamp(1, times.len()) - 1]
+    };
     Ok(LatencyReport {
         categories,
         decisions,
         learned,
+        reflexes,
         p50: pct(0.50),
         p99: pct(0.99),
         max: *times.last().unwrap_or(&Duration::ZERO),

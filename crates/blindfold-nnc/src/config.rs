@@ -740,7 +740,7 @@ impl NncConfig {
                 check("policy.prune_confirm_ratio", r, r > 0.0 && r <= 1.0, "must be in (0, 1]")?
             },
             learn: p.learn.unwrap_or(LearnRule::Alternatives),
-            recall_step_fraction: p.recall_step_fraction.unwrap_or(true),
+            recall_step_fraction: p.recall_step_fraction.unwrap_or(false),
             recall_depth_window: {
                 let w = p.recall_depth_window.unwrap_or(DEFAULT_RECALL_DEPTH_WINDOW);
                 if w > 1000 {

@@ -594,9 +594,9 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
             let helped = t.after.force_n < self.cfg.policy().prune_confirm_ratio * t.before.force_n;
             self.knowledge.borrow_mut().record_recall(j, helped);
         }
-        // A correction is a motion the network would not have made as it was: another motion than
-        // its first choice, or its choice at a size the bisection found. The size is kept with
-        // the pair and recalled with its category.
+        // What is offered for learning: every pair (eq1); a motion other than the network's first
+        // choice (alternatives, the default); or those and its choice at a size the bisection
+        // found (corrections). The size is kept with the pair; `recall_step_fraction` recalls it.
         let offered = match self.cfg.policy().learn {
             LearnRule::Eq1 => true,
             LearnRule::Corrections => a.rank > 0 || a.refined,

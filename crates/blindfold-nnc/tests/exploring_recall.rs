@@ -252,9 +252,12 @@ fn in_contact_the_policy_never_explores_into_the_load_with_z_minus() {
 #[test]
 fn a_step_is_marked_refined_only_when_the_bisection_made_it_smaller_than_recalled() {
     use PrimitiveMotion::{XMinus, XPlus};
-    let cfg = NncConfig::default();
-    // X+ then X-: the next X motion is bisected; with a category that recalls a quarter step, that size wins.
-    for recalled in [1.0, 0.5, 0.25] {
+    // X+ then X-: the next X motion is bisected; with a category that recalls a quarter step, that
+    // size wins. Without `recall_step_fraction` (the default) a learned category recalls a whole
+    // step, so the bisection's quarter step is always a refinement.
+    assert!(!NncConfig::default().policy().recall_step_fraction);
+    for (recall, recalled) in [true, false].into_iter().flat_map(|r| [(r, 1.0), (r, 0.5), (r, 0.25)]) {
+        let cfg = default_with(|r| r.policy.recall_step_fraction = Some(recall));
         let mut kb = pkb_knowledge(&cfg);
         let provenance = Provenance::Learned { insertion: 1, geometry: Geometry::Circular, step: 3 };
         let c = kb.learn_sized(PATTERN, XPlus, recalled, Some(0), provenance).unwrap().category.unwrap();
@@ -273,7 +276,8 @@ fn a_step_is_marked_refined_only_when_the_bisection_made_it_smaller_than_recalle
         assert_eq!(p.step_fraction(XPlus), 0.25);
         let a = p.decide(&obs, &ctx).unwrap();
         assert_eq!(a.category, Some(c), "{a:?}");
-        assert_eq!((a.step_fraction, a.refined), (0.25, recalled > 0.25), "recalled {recalled}");
+        let refined = !recall || recalled > 0.25;
+        assert_eq!((a.step_fraction, a.refined), (0.25, refined), "recall {recall}, recalled {recalled}");
     }
 }
 

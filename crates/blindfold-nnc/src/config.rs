@@ -943,9 +943,10 @@ pub const DEFAULT_DIRECTION_FLOOR: f64 = 0.02;
 /// load is the friction) and 1 (the 45-degree chamfer); see [`crate::ExploringNnc`].
 pub const DEFAULT_SLIDE_AXIAL_RATIO: f64 = 0.5;
 /// Default smallest moment about the insertion axis that turns the peg on a mostly axial load
-/// (`policy.twist_moment_nm`): above what a lateral contact's friction puts about the axis of a
-/// peg that is not turned, well below the 0.28 N m of the PKB's own Rz patterns; see
-/// [`crate::ExploringNnc`].
+/// (`policy.twist_moment_nm`): above the moments about the axis that the contacts of a peg that
+/// is not turned read (at 0.03 N m the twist fired on those and cost the lateral campaigns
+/// motions), a tenth of the 0.53 N m of the PKB's own Rz patterns; see [`crate::ExploringNnc`]
+/// and docs/EXPERIMENTS.md.
 pub const DEFAULT_TWIST_MOMENT_NM: f64 = 0.05;
 /// Default depth window of a learned category's recall, net Z- steps.
 pub const DEFAULT_RECALL_DEPTH_WINDOW: usize = 8;

@@ -118,7 +118,11 @@ fn a_campaign_killed_at_random_points_and_resumed_ends_as_the_uninterrupted_run(
         c
     };
     let (ref_ekb, ref_json) = (ref_dir.join("ekb.json"), ref_dir.join("run.json"));
+    let t_ref = Instant::now();
     let out = run(&mut campaign(&ref_dir));
+    // How long one insertion takes on this machine, now: the kills below land a random fraction of that after
+    // an insertion was recorded, so that they land inside the campaign however fast the machine runs it.
+    let per_insertion = t_ref.elapsed() / 20;
     assert!(ref_json.exists(), "{}", text(&out.stderr));
     let n = recorded(&ref_json);
     assert_eq!(n, 20);
@@ -137,16 +141,17 @@ fn a_campaign_killed_at_random_points_and_resumed_ends_as_the_uninterrupted_run(
     for attempt in 0..20 {
         let before = recorded(&json);
         let mut child = campaign(&run_dir).arg("--resume").stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
-        // The last attempts run to the end. An insertion takes a few ms to tens of ms: the kill lands within
-        // the next insertion or two, and never waits for the last ones (which would let the campaign end first).
+        // The last attempts run to the end. The kill lands within the next insertion or two (up to 1.5 times
+        // the reference run's time per insertion after the wait), and never waits for the last ones (which
+        // would let the campaign end first).
         if attempt < 6 {
-            let wait_for = (before + 1 + next(2) as usize).min(n - 4);
+            let wait_for = (before + 1 + next(2) as usize).min(n - 6);
             let t0 = Instant::now();
             while recorded(&json) < wait_for && child.try_wait().unwrap().is_none() {
                 assert!(t0.elapsed() < Duration::from_secs(300), "the campaign made no progress");
                 std::thread::sleep(Duration::from_millis(1));
             }
-            std::thread::sleep(Duration::from_millis(next(15)));
+            std::thread::sleep(per_insertion.mul_f64(next(150) as f64 / 100.0));
             let _ = child.kill();
         }
         let status = child.wait().unwrap();

@@ -381,8 +381,8 @@ impl<K: BorrowMut<Knowledge>> ExploringNnc<K> {
     /// The turn about the insertion axis the reading asks for (`policy.twist_moment_nm`), if any:
     /// in contact, with an axial load |fz| at least as large as the lateral one (the peg stands on
     /// the chamfer or the rim: on the 45-degree chamfer the two are about equal, against the
-    /// bore's wall |fz| is the friction, a third of the lateral load, and the wall is
-    /// [`Self::slides`]'), and a moment |mz| of at least the threshold, turn the way mz pushes.
+    /// bore's wall |fz| is the friction, a third of the lateral load, and a wall is for
+    /// [`Self::slides`]), and a moment |mz| of at least the threshold, turn the way mz pushes.
     ///
     /// Why: a peg turned about its axis lands on the chamfer with its corners, and the chamfer
     /// pushes each corner back toward the hole's orientation: the moment about the axis is the

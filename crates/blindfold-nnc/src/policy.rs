@@ -452,7 +452,8 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
 
     fn decide(&mut self, obs: &Observation, ctx: &StepContext) -> Result<Action, PolicyError> {
         let p = *self.cfg.policy();
-        if obs.force_n >= self.cfg.selection().free_space_threshold_n {
+        let in_contact = obs.force_n >= self.cfg.selection().free_space_threshold_n;
+        if in_contact {
             let w = &obs.wrench;
             self.felt = [w.mx_nm, w.my_nm, w.mz_nm];
         }
@@ -473,10 +474,9 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         // never learns in free space, so a free-space reading is the PKB's to answer) and within
         // `recall_depth_window` net descent steps (the robot's own count) of the depth that earned
         // it (0 = anywhere).
-        let free = obs.force_n < self.cfg.selection().free_space_threshold_n;
         let near = |j: usize| match (p.recall_depth_window, kb.depth_steps(j)) {
             _ if kb.is_pkb_category(j) => true,
-            _ if free => false,
+            _ if !in_contact => false,
             (0, _) | (_, None) => true,
             (w, Some(d)) => (d - ctx.net_descent).unsigned_abs() <= w as u64,
         };
@@ -508,7 +508,6 @@ impl<K: BorrowMut<Knowledge>> Policy for ExploringNnc<K> {
         // Highest choice first; ties to the lower category, as prediction does.
         // (No two entries share a category, so the order is total and an unstable sort gives it.)
         order.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        let in_contact = obs.force_n >= self.cfg.selection().free_space_threshold_n;
         let mut fallback = None;
         for (rank, &(_, category, motion)) in order.iter().enumerate() {
             // An explored rotation (a ranked PKB alternative; a learned pair has its own sign

@@ -4,7 +4,7 @@
 use blindfold_core::doubles::{RecordingRobot, ScriptedSensor};
 use blindfold_core::record::{Outcome, Zone};
 use blindfold_core::{PrimitiveMotion, SplitCell, Wrench};
-use blindfold_nnc::policy::{ExploringNnc, Observation, Policy, StepContext};
+use blindfold_nnc::policy::{Action, ExploringNnc, Observation, Policy, StepContext, Transition};
 use blindfold_nnc::{Controller, InsertionMeta, NncConfig, Pkb, Scaling};
 
 mod common;
@@ -241,17 +241,9 @@ fn a_mostly_axial_contact_with_a_twist_is_turned_with_the_moment() {
         p.begin(&meta());
         // Mark the poses `visited` leads to from `ctx` as visited (the policy's own bookkeeping).
         for &(m, f) in visited {
-            let action = blindfold_nnc::policy::Action {
-                motion: m,
-                step_fraction: f,
-                category: None,
-                rank: 0,
-                refined: false,
-                free: None,
-            };
+            let action = Action { motion: m, step_fraction: f, category: None, rank: 0, refined: false, free: None };
             let o = observed(cfg, Wrench::ZERO);
-            p.learn(&blindfold_nnc::policy::Transition { before: &o, action: &action, after: &o, context: &ctx })
-                .unwrap();
+            p.learn(&Transition { before: &o, action: &action, after: &o, context: &ctx }).unwrap();
         }
         p.decide(&observed(cfg, w), &ctx).unwrap()
     };

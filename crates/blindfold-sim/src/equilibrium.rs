@@ -631,7 +631,6 @@ pub(crate) fn solve(
         let merit0 = res.merit();
         let reference = if by_energy { merit0 } else { merit_ref.update(merit0) };
         lookahead = Matrix6::zeros();
-        let mut rejections = 0;
         for k in 0..MAX_BACKTRACKS {
             let trial = apply_twist(&pose, &step, alpha);
             // The full step's contacts and the last rejected trial's are kept apart: their
@@ -647,37 +646,31 @@ pub(crate) fn solve(
             };
             if r.energy_j.is_finite() && ok {
                 r.add_tangent(holder, &model.stiffness(actives, implicit));
-                accepted = Some((trial, r));
+                accepted = Some((trial, r, k));
                 break;
             }
             if k > 0 {
                 std::mem::swap(&mut ws.trial, &mut ws.rejected);
             }
-            rejections += 1;
             alpha *= 0.5;
         }
         // Only when the step had to be cut (a stiff contact in its way): the contacts of the
         // shallowest trial rejected, the one just beyond the point accepted (the full step's when
-        // nothing was accepted: then the energy phase hands over to the merit phase at this
-        // iterate, or the solve ends).
+        // nothing was accepted, or the trial rejected was the full step: then the energy phase
+        // hands over to the merit phase at this iterate, or the solve ends).
         if alpha < LOOKAHEAD_BELOW {
-            let shallowest = if accepted.is_some() && rejections > 1 { &ws.rejected } else { &ws.full };
+            let shallowest = match accepted {
+                Some((_, _, k)) if k > 1 => &ws.rejected,
+                _ => &ws.full,
+            };
             lookahead = model.stiffness(shallowest, implicit);
         }
         match accepted {
-            Some((p, r)) => {
+            Some((p, r, _)) => {
                 pose = p;
                 res = r;
             }
             None if by_energy => by_energy = false,
-            None if implicit => {
-                return Solved {
-                    pose,
-                    converged: res.converged(tolerance_n),
-                    iterations: it,
-                    residual_n: res.force.norm(),
-                };
-            }
             None => {
                 return Solved {
                     pose,
